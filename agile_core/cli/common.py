@@ -1,0 +1,35 @@
+"""Options and output helpers shared by the sub-commands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+JsonOpt = typer.Option(False, "--json", help="Print machine-readable JSON instead of a table.")
+RobotsDirOpt = typer.Option(
+    None, "--robots-dir", help="Extra folder of robot YAML files (repeatable).", exists=False, file_okay=False
+)
+
+console = Console()
+
+
+def echo_json(obj: Any) -> None:
+    typer.echo(json.dumps(obj, indent=2, default=str))
+
+
+def print_table(title: str, columns: list[str], rows: list[list[Any]]) -> None:
+    table = Table(title=title)
+    for c in columns:
+        table.add_column(c)
+    for r in rows:
+        table.add_row(*[("" if v is None else str(v)) for v in r])
+    console.print(table)
+
+
+def robots_dirs(values: Optional[list[Path]]) -> list[Path]:
+    return list(values or [])

@@ -1,0 +1,70 @@
+"""``agile plugins list``, ``agile robots list``, ``agile schema``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table
+from agile_core.errors import UsageError
+
+
+def register(app: typer.Typer) -> None:
+    plugins = typer.Typer(help="Inspect loaded plugins.", no_args_is_help=True)
+    robots = typer.Typer(help="Inspect the robots of the cell (drop-in YAML files).", no_args_is_help=True)
+    app.add_typer(plugins, name="plugins")
+    app.add_typer(robots, name="robots")
+
+    @plugins.command("list")
+    def plugins_list(json_out: bool = JsonOpt) -> None:
+        """Every plugin: name, version, where it came from, the hooks it implements."""
+        from agile_core.registry import default_registry
+
+        reg = default_registry()
+        items = [
+            {"name": i.name, "version": i.version, "source": i.source, "origin": i.origin, "hooks": i.hooks}
+            for i in reg.host.infos.values()
+        ]
+        failures = [{"name": f.name, "source": f.source, "stage": f.stage, "error": f.error} for f in reg.failures]
+        if json_out:
+            echo_json({"plugins": items, "failures": failures})
+            return
+        print_table(
+            "plugins",
+            ["name", "version", "source", "origin", "hooks"],
+            [[i["name"], i["version"], i["source"], i["origin"], ", ".join(i["hooks"])] for i in items],
+        )
+        for f in reg.failures:
+            typer.echo(f"warning: {f}", err=True)
+
+    @robots.command("list")
+    def robots_list(json_out: bool = JsonOpt, robots_dir: Optional[list[Path]] = RobotsDirOpt) -> None:
+        """Robots found in robots/, AGILE_ROBOTS_PATH and --robots-dir."""
+        from agile_core.registry import default_registry
+        from agile_core.robots import load_robots
+
+        loaded = load_robots(robots_dir or [], default_registry().model_names())
+        rows = [{**r.spec.model_dump(), "source": str(r.source)} for r in loaded.values()]
+        if json_out:
+            echo_json(rows)
+            return
+        print_table(
+            "robots",
+            ["name", "model", "stiffness N/m", "repeatability ± mm", "source"],
+            [[r["name"], r["model"], f"{r['stiffness_n_per_m']:g}", f"{r['repeatability_mm']:g}", r["source"]] for r in rows],
+        )
+
+    schemas = {"robot": "agile_core.spec:RobotSpec"}
+
+    @app.command("schema")
+    def schema(kind: str = typer.Argument(..., help=f"one of: {', '.join(schemas)}")) -> None:
+        """Print the JSON Schema of a user-written file kind."""
+        import importlib
+
+        if kind not in schemas:
+            raise UsageError(f"unknown schema '{kind}'; available: {', '.join(schemas)}")
+        module, attr = schemas[kind].split(":")
+        typer.echo(json.dumps(getattr(importlib.import_module(module), attr).model_json_schema(), indent=2))
