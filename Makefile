@@ -16,7 +16,8 @@ $(STAMP): pyproject.toml constraints.txt
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/agile demo
+	$(VENV)/bin/agile plugins list
+	$(VENV)/bin/agile robots list
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2

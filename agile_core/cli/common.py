@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Any, Optional
 
@@ -15,7 +16,11 @@ RobotsDirOpt = typer.Option(
     None, "--robots-dir", help="Extra folder of robot YAML files (repeatable).", exists=False, file_okay=False
 )
 
-console = Console()
+
+
+def _console() -> Console:
+    # Not a terminal (pipes, CI, tests): don't squeeze tables into 80 columns.
+    return Console(width=None if sys.stdout.isatty() else 200)
 
 
 def echo_json(obj: Any) -> None:
@@ -25,10 +30,10 @@ def echo_json(obj: Any) -> None:
 def print_table(title: str, columns: list[str], rows: list[list[Any]]) -> None:
     table = Table(title=title)
     for c in columns:
-        table.add_column(c)
+        table.add_column(c, overflow="fold")
     for r in rows:
         table.add_row(*[("" if v is None else str(v)) for v in r])
-    console.print(table)
+    _console().print(table)
 
 
 def robots_dirs(values: Optional[list[Path]]) -> list[Path]:

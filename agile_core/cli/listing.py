@@ -34,8 +34,9 @@ def register(app: typer.Typer) -> None:
             return
         print_table(
             "plugins",
-            ["name", "version", "source", "origin", "hooks"],
-            [[i["name"], i["version"], i["source"], i["origin"], ", ".join(i["hooks"])] for i in items],
+            ["name", "version", "source", "origin", "hooks (agile_…)"],
+            [[i["name"], i["version"], i["source"], i["origin"], ", ".join(h.removeprefix("agile_") for h in i["hooks"])]
+             for i in items],
         )
         for f in reg.failures:
             typer.echo(f"warning: {f}", err=True)
