@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -119,7 +120,9 @@ def test_plugins_list_table(cli):
 def test_third_party_example_package_installs_and_is_listed(tmp_path):
     """Really pip-install docs/examples/agile-example-plugin into a target dir and list it."""
     target = tmp_path / "site"
-    example = PROJECT / "docs" / "examples" / "agile-example-plugin"
+    # Build from a copy: setuptools writes build/ and *.egg-info next to the sources.
+    example = tmp_path / "src"
+    shutil.copytree(PROJECT / "docs" / "examples" / "agile-example-plugin", example)
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index",
          "--target", str(target), str(example)],
