@@ -17,6 +17,7 @@ from agile_core.errors import AgileError, UsageError
 # Sub-command modules, each exposing ``register(app)``; keep the list short and flat.
 COMMAND_MODULES = [
     "agile_core.cli.listing",
+    "agile_core.cli.allocate",
 ]
 
 

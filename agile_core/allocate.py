@@ -1,0 +1,225 @@
+"""Allocation end to end: nominal path -> measured part pose -> every robot's context -> evaluate -> choose.
+
+``Cell`` keeps what is expensive to build (robot kinematic models, evaluators)
+so a warm allocation is only IK plus evaluation. ``allocate()`` is the one-call
+Python API mirroring ``agile allocate``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from agile_core.assign import assign
+from agile_core.errors import AgileError, UsageError
+from agile_core.geometry import invert, parse_target_pose
+from agile_core.interfaces import Candidate, NominalPath, RobotPath, Score
+from agile_core.registry import Registry, default_registry
+from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport
+from agile_core.robots import LoadedRobot, load_robots, select_robots
+
+DEFAULT_TARGET_POSE = "0,0,0.1"
+REALIZATIONS = ("static", "configuration")
+
+
+@dataclass
+class TaskRun:
+    """Everything one task's allocation computed: the report plus the arrays behind it."""
+
+    task: Any
+    T_world_part: np.ndarray  # (4, 4)
+    nominal_world: NominalPath
+    robots: list[LoadedRobot]
+    models: list[Any]
+    paths: list[RobotPath | None]
+    candidates: list[Candidate]
+    scores: list[Score]
+    evaluator: Any
+    report: AllocationReport
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def _target_pose_matrix(target_pose) -> np.ndarray:
+    if target_pose is None:
+        target_pose = DEFAULT_TARGET_POSE
+    if isinstance(target_pose, str):
+        try:
+            return parse_target_pose(target_pose)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+    T = np.asarray(target_pose, dtype=float)
+    if T.shape != (4, 4):
+        raise UsageError(f"target pose must be 'x,y,z[,yaw_deg]' or a (4, 4) matrix, got shape {T.shape}")
+    return T
+
+
+def _pose_summary(T: np.ndarray) -> list[float]:
+    yaw_deg = float(Rotation.from_matrix(T[:3, :3]).as_euler("xyz", degrees=True)[2])
+    return [*map(float, T[:3, 3]), yaw_deg]
+
+
+def _choose(scores: Sequence[Score]) -> str | None:
+    feasible = [s for s in scores if s.feasible and s.score is not None and np.isfinite(s.score)]
+    return min(feasible, key=lambda s: s.score).name if feasible else None
+
+
+class Cell:
+    """The robots of a cell, with their kinematic models built once."""
+
+    def __init__(
+        self,
+        robots: str | Sequence[str] | None = None,
+        robots_dir: Iterable[Path] = (),
+        registry: Registry | None = None,
+    ):
+        self.registry = registry or default_registry()
+        loaded = load_robots(list(robots_dir), self.registry.model_names())
+        if robots is not None and not isinstance(robots, str):
+            robots = ",".join(robots)
+        self.robots = select_robots(loaded, robots)
+        self._models: dict[str, Any] = {}
+        self._evaluators: dict[tuple, Any] = {}
+
+    def model(self, robot: LoadedRobot):
+        if robot.spec.name not in self._models:
+            self._models[robot.spec.name] = self.registry.robot_model(robot.spec)
+        return self._models[robot.spec.name]
+
+    def evaluator(self, name: str, options: dict | None = None):
+        key = (name, tuple(sorted((options or {}).items())))
+        if key not in self._evaluators:
+            self._evaluators[key] = self.registry.evaluator(name, **(options or {}))
+        return self._evaluators[key]
+
+    def run(
+        self,
+        task_name: str,
+        *,
+        evaluator: str = "aif",
+        evaluator_options: dict | None = None,
+        target_pose=None,
+        realization: str = "static",
+        nominal: NominalPath | None = None,
+    ) -> TaskRun:
+        """Allocate one task; ``nominal`` overrides the task's shipped nominal path."""
+        from agile_core.realization import realize
+
+        if realization not in REALIZATIONS:
+            raise UsageError(f"unknown realization model '{realization}'; available: {', '.join(REALIZATIONS)}")
+        t0 = time.perf_counter()
+        task = self.registry.task(task_name)
+        ev = self.evaluator(evaluator, evaluator_options)
+        T_world_part = _target_pose_matrix(target_pose)
+        nominal_part = nominal if nominal is not None else task.nominal_path()
+        nominal_world = nominal_part.transformed(T_world_part)
+        T_world_object = nominal_world.poses()  # (n, 4, 4)
+        T_object_flange = task.T_object_grasp  # grasp frame == tool centre point
+        models, paths = [], []
+        for robot in self.robots:
+            model = self.model(robot)
+            T_flange_object = robot.spec.tool.matrix() @ invert(T_object_flange)
+            models.append(model)
+            paths.append(model.solve_path(T_world_object, T_flange_object))
+        direction_world = np.broadcast_to(T_world_part[:3, :3] @ task.insertion_axis, (len(nominal_world), 3))
+        dx = realize([r.spec for r in self.robots], paths, models, model=realization, direction_world=direction_world)
+        candidates = [
+            Candidate(spec=r.spec, path=p, dx_m=np.asarray(d, dtype=float), feasible=p.feasible, reasons=list(p.reasons))
+            for r, p, d in zip(self.robots, paths, dx)
+        ]
+        scores = ev.evaluate(nominal_world, candidates)
+        chosen = _choose(scores)
+        robots = []
+        for r, p, c, s in zip(self.robots, paths, candidates, scores):
+            robots.append(
+                RobotReport(
+                    name=r.spec.name,
+                    model=r.spec.model,
+                    feasible=s.feasible,
+                    score=s.score,
+                    probability=s.probability,
+                    dx_mm=s.dx_mm if s.dx_mm is not None else float(np.max(c.dx_m) * 1e3),
+                    max_residual_mm=float(np.max(p.pos_residual_m) * 1e3),
+                    min_manipulability=float(np.min(p.manipulability)),
+                    reasons=list(dict.fromkeys([*c.reasons, *s.reasons])),
+                    breakdown=s.breakdown,
+                    source=str(r.source),
+                )
+            )
+        report = AllocationReport(
+            task=task.name,
+            evaluator=evaluator,
+            chosen=chosen,
+            robots=robots,
+            target_pose=_pose_summary(T_world_part),
+            realization=realization,
+            policy_sha256=nominal_part.policy_sha256,
+            path_points=len(nominal_world),
+            elapsed_ms=(time.perf_counter() - t0) * 1e3,
+        )
+        return TaskRun(task, T_world_part, nominal_world, list(self.robots), models, paths, candidates, scores, ev, report)
+
+    def assign(self, runs: Sequence[TaskRun], capacity: int = 1) -> AssignmentReport:
+        """Assign the tasks of ``runs`` to this cell's robots on their score matrix."""
+        names = [r.spec.name for r in self.robots]
+        S = np.full((len(runs), len(names)), np.nan)  # (n_tasks, n_robots)
+        for i, run in enumerate(runs):
+            for rep in run.report.robots:
+                if rep.feasible and rep.score is not None:
+                    S[i, names.index(rep.name)] = rep.score
+        plan = assign(S, capacity)
+        entries = []
+        individual_total = 0.0
+        for i, run in enumerate(runs):
+            j = plan.robot_of_task[i]
+            best = run.report.chosen
+            best_score = S[i, names.index(best)] if best else None
+            individual_total += 0.0 if best_score is None else float(best_score)
+            entries.append(
+                AssignmentEntry(
+                    task=run.report.task,
+                    robot=None if j is None else names[j],
+                    score=None if j is None else float(S[i, j]),
+                    individual_best=best,
+                    individual_best_score=None if best_score is None else float(best_score),
+                )
+            )
+        return AssignmentReport(
+            capacity=capacity,
+            total_score=plan.total_score,
+            individual_total_score=individual_total,
+            plan=entries,
+            allocations=[r.report for r in runs],
+        )
+
+
+def allocate(
+    tasks: str | Sequence[str],
+    *,
+    robots: str | Sequence[str] | None = None,
+    robots_dir: Iterable[Path] = (),
+    evaluator: str = "aif",
+    evaluator_options: dict | None = None,
+    target_pose=None,
+    realization: str = "static",
+    assign_capacity: int | None = None,
+) -> AllocationReport | list[AllocationReport] | AssignmentReport:
+    """Allocate one task (-> AllocationReport) or several (-> list), or assign several
+    tasks jointly when ``assign_capacity`` is given (-> AssignmentReport)."""
+    cell = Cell(robots, robots_dir)
+    names = [tasks] if isinstance(tasks, str) else list(tasks)
+    if not names:
+        raise UsageError("no task given; see `agile tasks list`")
+    runs = [
+        cell.run(n, evaluator=evaluator, evaluator_options=evaluator_options, target_pose=target_pose,
+                 realization=realization)
+        for n in names
+    ]
+    if assign_capacity is not None:
+        return cell.assign(runs, assign_capacity)
+    reports = [r.report for r in runs]
+    return reports[0] if isinstance(tasks, str) else reports

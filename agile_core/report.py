@@ -1,0 +1,61 @@
+"""What an allocation reports: pydantic models shared by the CLI, the API and JSON output."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class RobotReport(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    name: str
+    model: str
+    feasible: bool
+    score: float | None = Field(description="evaluator score (G for aif); lower is better")
+    probability: float | None = Field(description="σ(−G) over the feasible robots (paper eq. 11)")
+    dx_mm: float | None = Field(description="worst force-normalized displacement error along the path (eqs. 4–6)")
+    max_residual_mm: float | None = Field(default=None, description="worst IK position residual")
+    min_manipulability: float | None = None
+    reasons: list[str] = Field(default_factory=list)
+    breakdown: dict[str, Any] = Field(default_factory=dict)
+    source: str = Field(default="", description="robot YAML file")
+
+
+class AllocationReport(BaseModel):
+    """One task's allocation: every candidate robot and the chosen one (None if no robot can do it)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    task: str
+    evaluator: str
+    chosen: str | None
+    robots: list[RobotReport]
+    target_pose: list[float] = Field(description="measured part pose x, y, z (m), yaw (deg)")
+    realization: str = Field(description="Δx model: static (paper) or configuration")
+    policy_sha256: str = ""
+    path_points: int = 0
+    elapsed_ms: float = 0.0
+
+
+class AssignmentEntry(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    task: str
+    robot: str | None
+    score: float | None
+    individual_best: str | None
+    individual_best_score: float | None
+
+
+class AssignmentReport(BaseModel):
+    """Several tasks assigned to the robots of a cell (each robot at most ``capacity`` tasks)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    capacity: int
+    total_score: float
+    individual_total_score: float = Field(description="sum of each task's own best, ignoring robot conflicts")
+    plan: list[AssignmentEntry]
+    allocations: list[AllocationReport]
