@@ -17,6 +17,25 @@ def register(app: typer.Typer) -> None:
     robots = typer.Typer(help="Inspect the robots of the cell (drop-in YAML files).", no_args_is_help=True)
     app.add_typer(plugins, name="plugins")
     app.add_typer(robots, name="robots")
+    tasks = typer.Typer(help="Inspect the registered assembly tasks.", no_args_is_help=True)
+    app.add_typer(tasks, name="tasks")
+
+    @tasks.command("list")
+    def tasks_list(json_out: bool = JsonOpt) -> None:
+        """Every task: name, the plugin that registered it, its data folder."""
+        from agile_core.registry import default_registry
+
+        reg = default_registry()
+        rows = [
+            {"name": name, "plugin": reg.task_plugin[name], "data_dir": str(getattr(t, "data_dir", "")),
+             "description": getattr(getattr(t, "spec", None), "description", "")}
+            for name, t in sorted(reg.tasks.items())
+        ]
+        if json_out:
+            echo_json(rows)
+            return
+        print_table("tasks", ["name", "plugin", "data", "description"],
+                    [[r["name"], r["plugin"], r["data_dir"], r["description"]] for r in rows])
 
     @plugins.command("list")
     def plugins_list(json_out: bool = JsonOpt) -> None:
