@@ -18,6 +18,7 @@ from agile_core.errors import AgileError, UsageError
 COMMAND_MODULES = [
     "agile_core.cli.listing",
     "agile_core.cli.allocate",
+    "agile_core.cli.reach",
 ]
 
 

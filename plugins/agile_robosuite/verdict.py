@@ -1,0 +1,70 @@
+"""Feasibility verdict of a solved joint path, with reasons a person can act on."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agile_robosuite.ik import IKOptions
+
+
+def _steps_text(steps: np.ndarray) -> str:
+    return f" (and {len(steps) - 1} more steps)" if len(steps) > 1 else ""
+
+
+def path_verdict(
+    robot: str,
+    joint_names: list[str],
+    q_lower_rad: np.ndarray,  # (dof,)
+    q_upper_rad: np.ndarray,  # (dof,)
+    q: np.ndarray,  # (n, dof)
+    pos_residual_m: np.ndarray,  # (n,)
+    rot_residual_rad: np.ndarray,  # (n,)
+    manipulability: np.ndarray,  # (n,)
+    opts: IKOptions,
+) -> tuple[bool, list[str]]:
+    """(feasible, reasons). Every reason names the robot and the first offending step."""
+    reasons: list[str] = []
+
+    missed = np.flatnonzero((pos_residual_m > opts.pos_tol_m) | (rot_residual_rad > opts.rot_tol_rad))
+    if len(missed):
+        k = int(missed[0])
+        worst = int(missed[np.argmax(pos_residual_m[missed])])
+        reasons.append(
+            f"{robot}: unreachable at step {k} by {pos_residual_m[k] * 1e3:.2f} mm, "
+            f"{np.degrees(rot_residual_rad[k]):.2f} deg{_steps_text(missed)}; "
+            f"worst {pos_residual_m[worst] * 1e3:.2f} mm at step {worst}"
+        )
+
+    # Only reached steps can be blamed on limits/singularities; a missed step already failed.
+    ok = np.ones(len(q), dtype=bool)
+    ok[missed] = False
+    for j, name in enumerate(joint_names):
+        low = ok & (q[:, j] - q_lower_rad[j] < opts.limit_margin_rad)
+        high = ok & (q_upper_rad[j] - q[:, j] < opts.limit_margin_rad)
+        for hits, side, lim in ((low, "lower", q_lower_rad[j]), (high, "upper", q_upper_rad[j])):
+            steps = np.flatnonzero(hits)
+            if len(steps):
+                k = int(steps[0])
+                reasons.append(
+                    f"{robot}: joint {name} at its {side} limit ({q[k, j]:.3f} rad, limit {lim:.3f}) "
+                    f"at step {k}{_steps_text(steps)}"
+                )
+
+    singular = np.flatnonzero(ok & (manipulability < opts.min_manipulability))
+    if len(singular):
+        k = int(singular[0])
+        reasons.append(
+            f"{robot}: near a singularity at step {k}: manipulability {manipulability[k]:.2e} "
+            f"< {opts.min_manipulability:.0e}{_steps_text(singular)}"
+        )
+
+    if len(q) > 1:
+        jump = np.abs(np.diff(q, axis=0)).max(axis=1)  # (n-1,)
+        steps = np.flatnonzero(jump > opts.max_joint_step_rad)
+        if len(steps):
+            k = int(steps[0]) + 1
+            reasons.append(
+                f"{robot}: joint path jumps by {jump[k - 1]:.2f} rad at step {k} "
+                f"(> {opts.max_joint_step_rad} rad; IK switched branch){_steps_text(steps)}"
+            )
+    return not reasons, reasons

@@ -1,0 +1,132 @@
+"""``agile reach``: the path of a task through each robot's IK, as a report."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from agile_core.errors import AgileError
+from agile_core.geometry import pose_to_matrix
+from agile_core.interfaces import NominalPath
+from agile_core.reach import reach_nominal
+from agile_core.robots import load_robots
+from test_ik import T_OBJECT_GRASP, T_WORLD_PART
+
+DROPIN_TASK = '''
+import numpy as np
+from agile_core.geometry import pose_to_matrix
+from agile_core.hookspecs import hookimpl
+from agile_core.interfaces import NominalPath
+
+
+class VerticalApproach:
+    """60 mm straight down onto the hole in 2 mm steps, held 50 mm up the object."""
+
+    name = "synthetic_approach"
+    data_dir = None
+    T_object_grasp = pose_to_matrix([0.0, 0.0, 0.05], [180, 0, 0])
+    insertion_axis = np.array([0.0, 0.0, 1.0])
+
+    def nominal_path(self):
+        n = 31
+        pos = np.zeros((n, 3))
+        pos[:, 2] = np.linspace(0.06, 0.0, n)
+        quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        return NominalPath("synthetic_approach", "0" * 64, np.arange(n) * 0.1, pos, quat)
+
+
+@hookimpl
+def agile_register_tasks(register):
+    register(VerticalApproach())
+'''
+
+
+def synthetic_nominal(n=31, nan_at=None) -> NominalPath:
+    pos = np.zeros((n, 3))
+    pos[:, 2] = np.linspace(0.06, 0.0, n)
+    if nan_at is not None:
+        pos[nan_at, 1] = np.nan
+    return NominalPath("synthetic", "0" * 64, np.arange(n) * 0.1, pos, np.tile([1.0, 0, 0, 0], (n, 1)))
+
+
+@pytest.fixture
+def robots():
+    return list(load_robots().values())
+
+
+def test_reach_nominal_default_cell_is_feasible_for_every_robot(robots):
+    result = reach_nominal(synthetic_nominal(), T_OBJECT_GRASP, robots, T_WORLD_PART)
+    doc = result.to_dict()
+    assert doc["task"] == "synthetic" and doc["path_points"] == 31
+    assert doc["target_pose"] == {"pos_m": [0.0, 0.0, 0.1], "yaw_deg": 0.0}
+    assert [r["name"] for r in doc["robots"]] == [r.spec.name for r in robots]
+    for r, path in zip(doc["robots"], result.paths):
+        assert r["feasible"] is True and r["reasons"] == []
+        assert r["max_residual_mm"] <= 0.01
+        assert r["min_manipulability"] == pytest.approx(float(path.manipulability.min()))
+    # The world path really is the part-frame path moved to the part pose.
+    np.testing.assert_allclose(result.nominal_world.positions_m[:, 2], np.linspace(0.16, 0.1, 31))
+    np.testing.assert_allclose(result.paths[0].T_world_object[:, :3, 3], result.nominal_world.positions_m, atol=1e-8)
+
+
+def test_part_out_of_reach_is_infeasible_for_all(robots):
+    result = reach_nominal(synthetic_nominal(), T_OBJECT_GRASP, robots, pose_to_matrix([3.0, 0.0, 0.1], [0, 0, 0]))
+    for r in result.to_dict()["robots"]:
+        assert r["feasible"] is False
+        assert r["reasons"][0].startswith(f"{r['name']}: unreachable at step 0 by ")
+        assert r["max_residual_mm"] > 1000.0
+
+
+def test_nan_in_the_nominal_path_names_the_step(robots):
+    with pytest.raises(AgileError, match=r"nominal path of task 'synthetic': pose at step 4 is not finite"):
+        reach_nominal(synthetic_nominal(nan_at=4), T_OBJECT_GRASP, robots, T_WORLD_PART)
+
+
+def test_non_rigid_grasp_is_an_error(robots):
+    bad = T_OBJECT_GRASP.copy()
+    bad[0, 1] = 0.5
+    with pytest.raises(AgileError, match="T_object_grasp is not a rigid"):
+        reach_nominal(synthetic_nominal(), bad, robots, T_WORLD_PART)
+
+
+@pytest.fixture
+def synthetic_task(tmp_path, monkeypatch):
+    (tmp_path / "synthetic_approach_task.py").write_text(DROPIN_TASK)
+    monkeypatch.setenv("AGILE_PLUGINS_PATH", str(tmp_path))
+    return "synthetic_approach"
+
+
+def test_cli_reach_json(cli, synthetic_task):
+    result = cli("reach", synthetic_task, "--robots", "panda,ur5e", "--json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["task"] == synthetic_task
+    assert [r["name"] for r in doc["robots"]] == ["panda", "ur5e"]
+    for r in doc["robots"]:
+        assert {"name", "feasible", "reasons", "max_residual_mm", "min_manipulability"} <= set(r)
+        assert r["feasible"] is True and r["max_residual_mm"] <= 0.01 and r["min_manipulability"] > 0.05
+
+
+def test_cli_reach_table_and_target_pose(cli, synthetic_task):
+    result = cli("reach", synthetic_task, "--target-pose", "0,0,0.1,30")
+    assert result.exit_code == 0, result.output
+    assert "yaw 30 deg" in result.stdout
+    for name in ("panda", "ur5e", "iiwa"):
+        assert name in result.stdout
+    far = cli("reach", synthetic_task, "--robots", "iiwa", "--target-pose", "2.5,0,0.1", "--json")
+    assert far.exit_code == 0, far.output
+    (r,) = json.loads(far.stdout)["robots"]
+    assert r["feasible"] is False and "iiwa: unreachable at step 0 by" in r["reasons"][0]
+
+
+def test_cli_reach_bad_input(cli, synthetic_task):
+    bad_pose = cli("reach", synthetic_task, "--target-pose", "0,0")
+    assert bad_pose.exit_code == 2
+    assert "--target-pose '0,0': expected x,y,z" in bad_pose.stderr
+    unknown = cli("reach", "no_such_task")
+    assert unknown.exit_code == 1
+    assert "unknown task 'no_such_task'; available:" in unknown.stderr and synthetic_task in unknown.stderr
+    unknown_robot = cli("reach", synthetic_task, "--robots", "ur6")
+    assert unknown_robot.exit_code == 1 and "unknown robot 'ur6'" in unknown_robot.stderr

@@ -1,0 +1,129 @@
+"""Realization: the paper's eqs. 4-6 and the configuration-dependent model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agile_core.geometry import pose_to_matrix
+from agile_core.interfaces import RobotPath
+from agile_core.realization import (
+    calibrate_joint_model,
+    configuration_realization,
+    force_normalized_dx_m,
+    motion_directions,
+    realize,
+    realize_details,
+)
+from agile_core.robots import load_robot_file
+from agile_robosuite.model import RobosuiteRobot
+from conftest import ROBOT_YAMLS
+from test_ik import T_WORLD_PART, flange_object, robot_from, vertical_approach
+
+PAPER = {"panda": (1500.0, 0.1, 0.075), "ur5e": (2000.0, 0.1, 0.100), "iiwa": (2500.0, 0.15, 0.1875)}
+
+
+def test_paper_numbers():
+    k = [PAPER[n][0] for n in PAPER]
+    x_m = [PAPER[n][1] * 1e-3 for n in PAPER]
+    np.testing.assert_allclose(force_normalized_dx_m(k, x_m) * 1e3, [0.075, 0.100, 0.1875], rtol=1e-12)
+
+
+def test_static_realize_uses_the_yaml_values_constant_along_the_path():
+    specs = [load_robot_file(p) for p in ROBOT_YAMLS]
+    dx = realize(specs, [None] * 3, [None] * 3, model="static", direction_world=np.tile([0, 0, 1.0], (7, 1)))
+    for spec, d in zip(specs, dx):
+        assert d.shape == (7,)
+        np.testing.assert_allclose(d * 1e3, PAPER[spec.name][2], rtol=1e-12)
+    assert min(zip(dx, specs), key=lambda t: t[0][0])[1].name == "panda"  # the paper's winner
+
+
+@pytest.mark.parametrize("bad", [([1500, 0], [1e-4, 1e-4]), ([1500], [1e-4, 1e-4]), ([1500, np.nan], [1e-4, 1e-4])])
+def test_bad_stiffness_is_an_error(bad):
+    with pytest.raises(ValueError):
+        force_normalized_dx_m(*bad)
+
+
+def test_unknown_model_is_an_error():
+    spec = load_robot_file(ROBOT_YAMLS[0])
+    with pytest.raises(ValueError, match="unknown realization model 'dynamic'; available: static, configuration"):
+        realize([spec], [None], [None], model="dynamic", direction_world=np.zeros((2, 3)) + 1)
+
+
+def _home_path(robot: RobosuiteRobot, n=3) -> RobotPath:
+    q = np.repeat(robot.q_home[None], n, axis=0)
+    T = np.stack([robot.fk(x) for x in q])
+    return RobotPath(robot.spec.name, q, T, T, np.zeros(n), np.zeros(n), np.ones(n), True, [])
+
+
+@pytest.mark.parametrize("yaml_path", ROBOT_YAMLS, ids=lambda p: p.stem)
+def test_configuration_model_is_calibrated_to_the_catalogue_at_home(yaml_path):
+    robot = RobosuiteRobot(load_robot_file(yaml_path))
+    path = _home_path(robot)
+    tool_axis = robot.fk(robot.q_home)[:3, 2]
+    (r,) = realize_details([robot.spec], [path], [robot], "configuration", direction_world=tool_axis)
+    np.testing.assert_allclose(r.stiffness_n_per_m, robot.spec.stiffness_n_per_m, rtol=1e-9)
+    np.testing.assert_allclose(r.error_m, robot.spec.repeatability_mm * 1e-3, rtol=1e-9)
+    # One robot alone: k_ref is its own stiffness, so dx is its repeatability.
+    np.testing.assert_allclose(r.dx_m, robot.spec.repeatability_mm * 1e-3, rtol=1e-9)
+
+
+def test_directional_stiffness_is_j_inverse_transpose_kq_j_inverse():
+    # UR5e has a square (6, 6) Jacobian, so K_x = J^-T K_q J^-1 exists; a force along d with free moments
+    # sees the stiffness 1 / (d^T K_x^-1 d)[translational block].
+    robot = RobosuiteRobot(load_robot_file(ROBOT_YAMLS[2]))
+    q = robot.q_home + 0.2
+    J = robot.jacobian_world(q)
+    joint = calibrate_joint_model(robot.jacobian_world(robot.q_home)[:3], [0, 0, 1.0], 2000.0, 1e-4)
+    K_q = joint.stiffness_nm_per_rad * np.eye(6)
+    J_inv = np.linalg.inv(J)
+    K_x = J_inv.T @ K_q @ J_inv
+    d = np.array([0.3, -0.2, 0.9]) / np.linalg.norm([0.3, -0.2, 0.9])
+    expected = 1.0 / (d @ np.linalg.inv(K_x)[:3, :3] @ d)
+    r = configuration_realization(J[None, :3], d[None], joint, 2000.0)
+    np.testing.assert_allclose(r.stiffness_n_per_m, [expected], rtol=1e-9)
+    # And the positioning error: covariance J Sigma_q J^T along d.
+    Sigma_x = J[:3] @ (joint.repeatability_rad**2 * np.eye(6)) @ J[:3].T
+    np.testing.assert_allclose(r.error_m, [np.sqrt(d @ Sigma_x @ d)], rtol=1e-9)
+
+
+def _dx_configuration(robot: RobosuiteRobot, T_world_part):
+    path = robot.solve_path(T_world_part @ vertical_approach(), flange_object(robot))
+    assert path.feasible, path.reasons
+    (dx,) = realize([robot.spec], [path], [robot], "configuration", direction_world=[0, 0, 1.0])
+    return dx, path
+
+
+def test_stretched_posture_gives_a_larger_dx_than_a_comfortable_one():
+    panda = ROBOT_YAMLS[1]
+    comfortable, p_ok = _dx_configuration(robot_from(panda), T_WORLD_PART)
+    # Same robot, part raised so the arm stretches up along the insertion axis (towards the reach singularity).
+    stretched, p_st = _dx_configuration(
+        robot_from(panda, pos_m=[0.0, -0.25, 0.0], rpy_deg=[0, 0, 90]), pose_to_matrix([0, 0, 0.7], [0, 0, 0])
+    )
+    assert p_st.manipulability.min() < 0.5 * p_ok.manipulability.min()
+    assert stretched.min() > 1.5 * comfortable.max()
+    # The static model cannot tell the two placements apart.
+    spec = load_robot_file(panda)
+    for p in (p_ok, p_st):
+        (static,) = realize([spec], [p], [None], "static")
+        np.testing.assert_allclose(static, spec.repeatability_mm * 1e-3)
+
+
+def test_configuration_dx_follows_the_posture_along_the_path():
+    # A long descent: the gradient of dx along the path is real, not a constant.
+    robot = robot_from(ROBOT_YAMLS[1])
+    T = np.repeat(np.eye(4)[None], 41, axis=0)
+    T[:, 2, 3] = np.linspace(0.4, 0.0, 41)
+    path = robot.solve_path(T_WORLD_PART @ T, flange_object(robot))
+    assert path.feasible, path.reasons
+    (dx,) = realize([robot.spec], [path], [robot], "configuration")  # direction from the path itself
+    assert np.ptp(dx) > 0.05 * dx.mean()
+
+
+def test_motion_directions_from_positions():
+    p = np.zeros((5, 3))
+    p[:, 2] = [0.3, 0.2, 0.2, 0.2, 0.1]  # stops in the middle (e.g. a screwing turn)
+    d = motion_directions(p, fallback=[1.0, 0, 0])
+    np.testing.assert_allclose(d, np.tile([0, 0, -1.0], (5, 1)))
+    np.testing.assert_allclose(motion_directions(np.zeros((3, 3)), [0, 1.0, 0]), np.tile([0, 1.0, 0], (3, 1)))
