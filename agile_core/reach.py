@@ -29,6 +29,7 @@ class ReachResult:
     nominal_world: NominalPath
     robots: list[LoadedRobot]
     paths: list[RobotPath]
+    spin_free: bool = False  # the tool, not the arm, turns the object about its axis
 
     def to_dict(self) -> dict[str, Any]:
         """The ``agile reach --json`` document."""
@@ -38,6 +39,7 @@ class ReachResult:
             "task": self.task,
             "target_pose": {"pos_m": [float(v) for v in p[:3, 3]], "yaw_deg": yaw_deg},
             "path_points": len(self.nominal_world),
+            "spin_free": self.spin_free,
             "robots": [
                 {
                     "name": r.spec.name,
@@ -76,12 +78,15 @@ def reach_nominal(
     T_world_part: np.ndarray,
     registry: Registry | None = None,
     models: Sequence[Any] | None = None,
+    spin_free: bool = False,
 ) -> ReachResult:
     """Solve ``nominal_part`` (frame "part") for every robot with the part at ``T_world_part`` (4, 4).
 
     ``T_object_grasp`` (4, 4) is the task's grasp frame in the object frame;
     each robot holds the object at ``spec.tool @ invert(T_object_grasp)``.
     ``models`` reuses already built robot models (one per robot).
+    ``spin_free``: the tool spins the object about its axis (screwing), see
+    ``RobosuiteRobot.solve_path``.
     """
     if nominal_part.frame != "part":
         raise AgileError(f"nominal path of task '{nominal_part.task}' is in frame '{nominal_part.frame}', expected 'part'")
@@ -102,8 +107,18 @@ def reach_nominal(
     for i, robot in enumerate(robots):
         model = models[i] if models is not None else registry.robot_model(robot.spec)
         T_flange_object = robot.spec.tool.matrix() @ invert(T_object_grasp)
-        paths.append(model.solve_path(T_world_object, T_flange_object))
-    return ReachResult(nominal_part.task, np.asarray(T_world_part, dtype=float), nominal_world, list(robots), paths)
+        if spin_free:
+            paths.append(model.solve_path(T_world_object, T_flange_object, spin_free=True))
+        else:
+            paths.append(model.solve_path(T_world_object, T_flange_object))
+    return ReachResult(
+        nominal_part.task, np.asarray(T_world_part, dtype=float), nominal_world, list(robots), paths, spin_free
+    )
+
+
+def task_spins(task: Any) -> bool:
+    """True for tasks whose path turns the object about its axis by a thread (screwing): a spinning tool is assumed."""
+    return getattr(task, "thread_pitch_m", None) is not None
 
 
 def reach(
@@ -112,11 +127,16 @@ def reach(
     robots_dir: Iterable[Path] = (),
     target_pose: str | np.ndarray | None = None,
     registry: Registry | None = None,
+    spin_free: bool | None = None,
 ) -> ReachResult:
-    """``agile reach``: the task's shipped nominal path for the chosen robots (``"a,b"``, None = all)."""
+    """``agile reach``: the task's shipped nominal path for the chosen robots (``"a,b"``, None = all).
+
+    ``spin_free`` None = automatic (:func:`task_spins`).
+    """
     registry = registry or default_registry()
     task = registry.task(task_name)
     loaded = load_robots(list(robots_dir), registry.model_names())
     chosen = select_robots(loaded, robots)
     T_world_part = target_pose_matrix(target_pose)
-    return reach_nominal(task.nominal_path(), task.T_object_grasp, chosen, T_world_part, registry)
+    spin = task_spins(task) if spin_free is None else spin_free
+    return reach_nominal(task.nominal_path(), task.T_object_grasp, chosen, T_world_part, registry, spin_free=spin)

@@ -150,3 +150,25 @@ def test_non_rigid_tool_transform_is_an_error(robot):
 def test_bad_path_shape_is_an_error(robot):
     with pytest.raises(AgileError, match=r"must be \(n, 4, 4\)"):
         robot.solve_path(np.eye(4), flange_object(robot))
+
+
+def screwing_path(turns=6.4, pitch_m=1.25e-3, n=161):
+    """(n, 4, 4) T_part_object: a screw turning in by ``turns`` (right-hand thread, advancing -z)."""
+    angle = np.linspace(0.0, 2 * np.pi * turns, n)
+    T = np.stack([pose_to_matrix([0, 0, 0], [0, 0, np.degrees(a)]) for a in angle])
+    T[:, 2, 3] = turns * pitch_m - angle / (2 * np.pi) * pitch_m
+    return T
+
+
+def test_screwing_needs_a_spinning_tool(robot):
+    T_world_object = T_WORLD_PART @ screwing_path()
+    # 40 rad about the axis: no arm's wrist can turn that far, and the verdict must say so.
+    held = robot.solve_path(T_world_object, flange_object(robot))
+    assert not held.feasible
+    assert any("limit" in r or "unreachable" in r for r in held.reasons), held.reasons
+    # With the spin supplied by the tool the arm only holds position and axis: feasible and exact.
+    spun = robot.solve_path(T_world_object, flange_object(robot), spin_free=True)
+    assert spun.feasible, spun.reasons
+    assert spun.pos_residual_m.max() <= 1e-5 and spun.rot_residual_rad.max() <= 1e-4
+    np.testing.assert_allclose(spun.T_world_object[:, :3, 2], T_world_object[:, :3, 2], atol=1e-6)
+    assert np.abs(np.diff(spun.q, axis=0)).max() < 0.05

@@ -37,9 +37,25 @@ class VerticalApproach:
         return NominalPath("synthetic_approach", "0" * 64, np.arange(n) * 0.1, pos, quat)
 
 
+class Screw(VerticalApproach):
+    """6.4 turns of an M8x1.25 screw going 8 mm in."""
+
+    name = "synthetic_screw"
+    thread_pitch_m = 1.25e-3
+
+    def nominal_path(self):
+        n = 161
+        angle = np.linspace(0.0, 2 * np.pi * 6.4, n)
+        pos = np.zeros((n, 3))
+        pos[:, 2] = 8e-3 - angle / (2 * np.pi) * self.thread_pitch_m
+        quat = np.stack([np.cos(angle / 2), 0 * angle, 0 * angle, np.sin(angle / 2)], axis=1)
+        return NominalPath("synthetic_screw", "0" * 64, np.arange(n) * 0.1, pos, quat)
+
+
 @hookimpl
 def agile_register_tasks(register):
     register(VerticalApproach())
+    register(Screw())
 '''
 
 
@@ -130,3 +146,14 @@ def test_cli_reach_bad_input(cli, synthetic_task):
     assert "unknown task 'no_such_task'; available:" in unknown.stderr and synthetic_task in unknown.stderr
     unknown_robot = cli("reach", synthetic_task, "--robots", "ur6")
     assert unknown_robot.exit_code == 1 and "unknown robot 'ur6'" in unknown_robot.stderr
+
+
+def test_cli_reach_screwing_assumes_a_spinning_tool(cli, synthetic_task):
+    auto = cli("reach", "synthetic_screw", "--robots", "panda", "--json")
+    assert auto.exit_code == 0, auto.output
+    doc = json.loads(auto.stdout)
+    assert doc["spin_free"] is True and doc["path_points"] == 161
+    assert doc["robots"][0]["feasible"] is True, doc["robots"][0]["reasons"]
+    held = json.loads(cli("reach", "synthetic_screw", "--robots", "panda", "--no-tool-spin", "--json").stdout)
+    assert held["spin_free"] is False
+    assert held["robots"][0]["feasible"] is False and held["robots"][0]["reasons"]

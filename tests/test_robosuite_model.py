@@ -98,3 +98,19 @@ def test_unknown_robosuite_model_is_a_clear_error():
     spec = RobotSpec(name="bad", model="robosuite:UR6", stiffness_n_per_m=1000, repeatability_mm=0.1)
     with pytest.raises(UnknownNameError, match=r"robot 'bad': unknown robosuite model 'robosuite:UR6'; available: .*robosuite:Panda"):
         RobosuiteRobot(spec)
+
+
+def test_docs_robot_reference_matches_the_schema():
+    # docs/robots.md documents every field of the robot YAML with the schema's own description.
+    from conftest import PROJECT
+
+    from agile_core.spec import Pose
+
+    doc = (PROJECT / "docs" / "robots.md").read_text()
+    rows = {line.split("|")[1].strip().strip("`"): line for line in doc.splitlines() if line.startswith("| `")}
+    for model in (RobotSpec, Pose):
+        for name, field in model.model_fields.items():
+            assert name in rows, f"docs/robots.md has no row for {model.__name__}.{name}"
+            assert field.description in rows[name], f"{name}: docs say {rows[name]!r}, schema says {field.description!r}"
+    for model in CATALOG:
+        assert f"| {model} |" in doc

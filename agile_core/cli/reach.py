@@ -19,19 +19,24 @@ def register(app: typer.Typer) -> None:
         target_pose: Optional[str] = typer.Option(
             None, "--target-pose", help="part pose in the cell: x,y,z[,yaw_deg] (m, deg); default 0,0,0.1"
         ),
+        tool_spin: Optional[bool] = typer.Option(
+            None,
+            "--tool-spin/--no-tool-spin",
+            help="the tool turns the object about its axis (screwdriver), the arm only holds it; default: on for screwing tasks",
+        ),
         json_out: bool = JsonOpt,
     ) -> None:
         """IK of the task's nominal path for each robot: feasibility, worst residual, min manipulability, reasons."""
         from agile_core.reach import reach
 
-        doc = reach(task, robots, robots_dir or [], target_pose).to_dict()
+        doc = reach(task, robots, robots_dir or [], target_pose, spin_free=tool_spin).to_dict()
         if json_out:
             echo_json(doc)
             return
         pos, yaw = doc["target_pose"]["pos_m"], doc["target_pose"]["yaw_deg"]
         print_table(
             f"reach: {doc['task']} at part pose ({pos[0]:g}, {pos[1]:g}, {pos[2]:g}) m, yaw {yaw:g} deg, "
-            f"{doc['path_points']} path points",
+            f"{doc['path_points']} path points" + (", tool spins the object" if doc["spin_free"] else ""),
             ["robot", "model", "feasible", "max residual mm", "min manipulability", "reasons"],
             [
                 [

@@ -70,8 +70,14 @@ def solve_pose(
     max_iter: int,
     q_rest: np.ndarray | None = None,
     nullspace_gain: float = 0.0,
+    spin_axis_flange: np.ndarray | None = None,
 ) -> PoseSolution:
-    """DLS iterations from ``q0`` to the base-frame flange pose (R_target (3,3), p_target (3,))."""
+    """DLS iterations from ``q0`` to the base-frame flange pose (R_target (3,3), p_target (3,)).
+
+    ``spin_axis_flange`` (3,) unit: the rotation about this flange-fixed axis is
+    left free (a 5-D task: the tool spins, e.g. a nutrunner driving a screw);
+    the orientation error is then the tilt between the current and target axis.
+    """
     model, data, fid = kin.model, kin.data, kin.frame_id
     lo, hi = kin.q_lower_rad, kin.q_upper_rad
     lam0_sq = opts.damping**2
@@ -85,7 +91,18 @@ def solve_pose(
         J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
         M = data.oMf[fid]
         e[:3] = p_target - M.translation
-        e[3:] = pin.log3(R_target @ M.rotation.T)
+        if spin_axis_flange is None:
+            e[3:] = pin.log3(R_target @ M.rotation.T)
+        else:
+            a_cur = M.rotation @ spin_axis_flange
+            a_tgt = R_target @ spin_axis_flange
+            cross = np.cross(a_cur, a_tgt)
+            # The tilt vector, with the exact angle (asin alone saturates at 90 degrees).
+            s_norm = np.sqrt(cross @ cross)
+            e[3:] = cross * (np.arctan2(s_norm, a_cur @ a_tgt) / s_norm) if s_norm > 1e-15 else 0.0
+            # Remove the spin about the axis from the angular rows: it no longer costs anything.
+            J = J.copy()
+            J[3:] -= np.outer(a_cur, a_cur @ J[3:])
         err_sq = e @ e
         pos = np.sqrt(e[:3] @ e[:3])
         rot = np.sqrt(e[3:] @ e[3:])
@@ -127,15 +144,23 @@ def _limit_clearance(kin: ArmKinematics, q: np.ndarray) -> float:
 
 
 def solve_first(
-    kin: ArmKinematics, q_first: np.ndarray, q_home: np.ndarray, R_target, p_target, opts: IKOptions
+    kin: ArmKinematics,
+    q_first: np.ndarray,
+    q_home: np.ndarray,
+    R_target,
+    p_target,
+    opts: IKOptions,
+    spin_axis_flange: np.ndarray | None = None,
 ) -> PoseSolution:
     """The first path pose, from several seeds; prefers a reached pose away from joint limits."""
     best: PoseSolution | None = None
     fallback: PoseSolution | None = None
     for q0 in _seed_postures(kin, q_first, q_home, opts):
-        sol = solve_pose(kin, q0, R_target, p_target, opts, opts.max_iter_seed, q_home, opts.nullspace_gain)
+        sol = solve_pose(
+            kin, q0, R_target, p_target, opts, opts.max_iter_seed, q_home, opts.nullspace_gain, spin_axis_flange
+        )
         # The damped null-space pull leaks into the task at the 1e-6 level: polish without it.
-        sol = solve_pose(kin, sol.q, R_target, p_target, opts, opts.max_iter_track)
+        sol = solve_pose(kin, sol.q, R_target, p_target, opts, opts.max_iter_track, spin_axis_flange=spin_axis_flange)
         if sol.reached(opts):
             if _limit_clearance(kin, sol.q) > opts.limit_margin_rad:
                 return sol
@@ -162,6 +187,7 @@ def solve_path(
     q_start: np.ndarray,
     q_home: np.ndarray,
     opts: IKOptions,
+    spin_axis_flange: np.ndarray | None = None,
 ) -> PathSolution:
     """IK for (n, 3, 3) rotations and (n, 3) positions of the flange in the base frame."""
     n = len(p_targets)
@@ -171,8 +197,10 @@ def solve_path(
     iters = np.zeros(n, dtype=int)
     for k in range(n):
         if k == 0:
-            sol = solve_first(kin, q_start, q_home, R_targets[0], p_targets[0], opts)
+            sol = solve_first(kin, q_start, q_home, R_targets[0], p_targets[0], opts, spin_axis_flange)
         else:
-            sol = solve_pose(kin, q[k - 1], R_targets[k], p_targets[k], opts, opts.max_iter_track)
+            sol = solve_pose(
+                kin, q[k - 1], R_targets[k], p_targets[k], opts, opts.max_iter_track, spin_axis_flange=spin_axis_flange
+            )
         q[k], pos[k], rot[k], iters[k] = sol.q, sol.pos_residual_m, sol.rot_residual_rad, sol.iterations
     return PathSolution(q, pos, rot, iters)

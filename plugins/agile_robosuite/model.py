@@ -86,11 +86,20 @@ class RobosuiteRobot:
 
     # -- IK along a path --------------------------------------------------------
     def solve_path(
-        self, T_world_object: np.ndarray, T_flange_object: np.ndarray, q_start: np.ndarray | None = None
+        self,
+        T_world_object: np.ndarray,
+        T_flange_object: np.ndarray,
+        q_start: np.ndarray | None = None,
+        spin_free: bool = False,
     ) -> RobotPath:
         """IK for every object pose (n, 4, 4) with the object held at ``T_flange_object`` (4, 4).
 
-        ``q_start`` seeds the first point (default: the home posture). Raises
+        ``q_start`` seeds the first point (default: the home posture).
+        ``spin_free``: the rotation of the object about its own z axis is
+        supplied by the tool (a screwdriver/nutrunner), not the arm; the arm
+        then follows position and axis direction only, and the reported
+        rotation residual is the axis tilt. Use it for screwing, where the
+        path turns the object many times (no wrist joint can). Raises
         AgileError on bad input (non-finite pose naming the step, a tool
         transform that is not rigid); an unreachable path is a verdict, not
         an error.
@@ -120,8 +129,10 @@ class RobosuiteRobot:
 
         T_base_flange = self._T_base_world @ T_world_object @ invert(T_flange_object)  # (n, 4, 4)
         q0 = self.q_home if q_start is None else np.asarray(q_start, dtype=float)
+        spin_axis_flange = T_flange_object[:3, 2].copy() if spin_free else None  # object z in the flange frame
         sol = solve_path(
-            self.kin, T_base_flange[:, :3, :3].copy(), T_base_flange[:, :3, 3].copy(), q0, self.q_home, self.ik_options
+            self.kin, T_base_flange[:, :3, :3].copy(), T_base_flange[:, :3, 3].copy(), q0, self.q_home,
+            self.ik_options, spin_axis_flange,
         )
         T_world_flange = np.empty_like(T_world_object)
         manip = np.empty(len(sol.q))
@@ -132,7 +143,11 @@ class RobosuiteRobot:
         # The verdict is on the object, which is what has to go in the hole (the IK converged on the flange).
         T_world_object_achieved = T_world_flange @ T_flange_object
         pos_res = np.linalg.norm(T_world_object[:, :3, 3] - T_world_object_achieved[:, :3, 3], axis=1)
-        rot_res = _rotation_angle(np.swapaxes(T_world_object[:, :3, :3], 1, 2) @ T_world_object_achieved[:, :3, :3])
+        if spin_free:
+            z_t, z_a = T_world_object[:, :3, 2], T_world_object_achieved[:, :3, 2]
+            rot_res = np.arctan2(np.linalg.norm(np.cross(z_t, z_a), axis=1), np.einsum("ni,ni->n", z_t, z_a))
+        else:
+            rot_res = _rotation_angle(np.swapaxes(T_world_object[:, :3, :3], 1, 2) @ T_world_object_achieved[:, :3, :3])
         feasible, reasons = path_verdict(
             name, self.joint_names, self.q_lower_rad, self.q_upper_rad, sol.q, pos_res, rot_res, manip, self.ik_options
         )
