@@ -1,0 +1,110 @@
+"""``agile simulate`` and ``agile validate``: thin wrappers over agile_physics.simulate / .validate."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table, robots_dirs
+
+
+def _fmt(v, spec: str = ".3g") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return format(v, spec)
+    return str(v)
+
+
+def _options(localization_mm: float, joint_friction: str, repeatability_scale: float):
+    from agile_physics.simulate import PhysicsOptions
+
+    return PhysicsOptions(localization_mm=localization_mm, joint_friction=joint_friction,
+                          repeatability_scale=repeatability_scale)
+
+
+LocOpt = typer.Option(0.3, "--localization-mm", help="σ per axis of the part localization error (3-D camera), mm")
+FricOpt = typer.Option("robosuite", "--joint-friction", help="robosuite (keep its joint friction loss) | none")
+RepOpt = typer.Option(1.0, "--repeatability-scale", help="multiply every robot's YAML repeatability (0 = perfect)")
+TargetOpt = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg] (default 0,0,0.1)")
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("simulate")
+    def simulate_cmd(
+        task: str = typer.Argument(..., help="task name (see `agile tasks list`)"),
+        robot: str = typer.Option(..., "--robot", help="robot name (see `agile robots list`)"),
+        runs: int = typer.Option(5, "--runs", min=1, help="Monte Carlo runs"),
+        seed: int = typer.Option(0, "--seed", help="seed of the error draws"),
+        target_pose: Optional[str] = TargetOpt,
+        localization_mm: float = LocOpt,
+        joint_friction: str = FricOpt,
+        repeatability_scale: float = RepOpt,
+        robots_dir: Optional[list[Path]] = RobotsDirOpt,
+        json_out: bool = JsonOpt,
+        per_run: bool = typer.Option(False, "--per-run", help="with --json: include every run's measurements"),
+    ):
+        """Execute TASK with one robot in MuJoCo under impedance control; report contact forces (medians)."""
+        from agile_core.allocate import Cell, _target_pose_matrix
+        from agile_physics.simulate import simulate_robot
+
+        options = _options(localization_mm, joint_friction, repeatability_scale)
+        cell = Cell(robots=robot, robots_dir=robots_dirs(robots_dir))
+        loaded = cell.robots[0]
+        task_obj = cell.registry.task(task)
+        sim = simulate_robot(task_obj, loaded.spec, cell.model(loaded), _target_pose_matrix(target_pose),
+                             runs=runs, seed=seed, options=options)
+        s = sim.summary()
+        if per_run:
+            s["per_run"] = [r.as_dict() for r in sim.runs]
+        if json_out:
+            echo_json(s)
+            return
+        if not sim.feasible:
+            typer.echo(f"{robot} cannot execute {task}: infeasible ({'; '.join(sim.reasons)}); not simulated")
+            return
+        rows = [[k, _fmt(v)] for k, v in s.items() if k not in ("reasons", "per_run")]
+        print_table(f"physics: {task} by {robot}", ["figure", "value"], rows)
+        for r in sim.runs:
+            if r.status != "ok":
+                typer.echo(f"run seed {r.seed}: {r.status}: {r.reason}")
+
+    @app.command("validate")
+    def validate_cmd(
+        task: str = typer.Argument(..., help="task name"),
+        robots: Optional[str] = typer.Option(None, "--robots", help="comma-separated robot names (default: all)"),
+        runs: int = typer.Option(5, "--runs", min=1, help="Monte Carlo runs per robot"),
+        seed: int = typer.Option(0, "--seed"),
+        evaluator: str = typer.Option("aif", "--evaluator", help="aif | baseline | threshold (or a plugin's)"),
+        target_pose: Optional[str] = TargetOpt,
+        localization_mm: float = LocOpt,
+        joint_friction: str = FricOpt,
+        repeatability_scale: float = RepOpt,
+        robots_dir: Optional[list[Path]] = RobotsDirOpt,
+        json_out: bool = JsonOpt,
+    ):
+        """Score every robot, simulate it, and test whether the evaluator's ranking predicts the contact forces."""
+        from agile_core.allocate import Cell
+        from agile_physics.validate import RANK_METRIC, validate
+
+        options = _options(localization_mm, joint_friction, repeatability_scale)
+        cell = Cell(robots=robots, robots_dir=robots_dirs(robots_dir))
+        v = validate(cell, task, evaluator=evaluator, target_pose=target_pose, runs=runs, seed=seed, options=options)
+        d = v.as_dict()
+        if json_out:
+            echo_json(d)
+            return
+        cols = ["robot", "feasible", "score", "rank", RANK_METRIC, "rank_phys", "peak_N", "mean_N", "success",
+                "touched"]
+        rows = [[r["robot"], _fmt(r["feasible"]), _fmt(r["score"], ".4g"), _fmt(r["rank_evaluator"]),
+                 _fmt(r[RANK_METRIC]), _fmt(r["rank_physics"]), _fmt(r["peak_contact_force_n"]),
+                 _fmt(r["mean_contact_force_n"]), _fmt(r["success_rate"], ".2f"),
+                 f"{r['touched_runs']}/{r['runs']}"] for r in d["robots"]]
+        print_table(f"validate {task}: {evaluator} vs physics ({runs} runs each)", cols, rows)
+        tau = "-" if v.kendall_tau is None else f"{v.kendall_tau:+.2f}"
+        typer.echo(f"chosen: {v.chosen}  physics best: {v.physics_best}  Kendall tau: {tau}  verdict: {v.verdict}"
+                   + (f" ({v.note})" if v.note else ""))
