@@ -100,6 +100,13 @@ def reach_nominal(
             + (f", and {len(bad) - 1} more steps" if len(bad) > 1 else "")
             + "; regenerate it"
         )
+    norm = np.linalg.norm(nominal_part.quats_wxyz, axis=1)
+    bad = np.flatnonzero(np.abs(norm - 1.0) > 1e-3)
+    if len(bad):
+        raise AgileError(
+            f"nominal path of task '{nominal_part.task}': quaternion at step {int(bad[0])} has norm {norm[bad[0]]:.4g}, "
+            "expected a unit quaternion (w, x, y, z); regenerate it"
+        )
     registry = registry or default_registry()
     nominal_world = nominal_part.transformed(T_world_part)
     T_world_object = nominal_world.poses()  # (n, 4, 4)

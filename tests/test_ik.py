@@ -172,3 +172,22 @@ def test_screwing_needs_a_spinning_tool(robot):
     assert spun.pos_residual_m.max() <= 1e-5 and spun.rot_residual_rad.max() <= 1e-4
     np.testing.assert_allclose(spun.T_world_object[:, :3, 2], T_world_object[:, :3, 2], atol=1e-6)
     assert np.abs(np.diff(spun.q, axis=0)).max() < 0.05
+
+
+def test_redundant_arm_moves_away_from_a_joint_limit_while_tracking():
+    # Panda starting 0.03 rad below joint3's upper limit: the null space (7 joints, 6-D task) is used
+    # to back off while the flange follows a 60 mm descent exactly.
+    robot = robot_from(ROBOT_YAMLS[1])
+    q0 = robot.q_home.copy()
+    q0[2] = robot.q_upper_rad[2] - 0.03
+    T = np.repeat(robot.fk(q0)[None], 31, axis=0)
+    T[:, 2, 3] -= np.linspace(0.0, 0.06, 31)
+    clearance = {}
+    for gain in (0.5, 0.0):
+        robot.ik_options = IKOptions(limit_gain=gain)
+        path = robot.solve_path(T, np.eye(4), q_start=q0)
+        assert path.feasible, path.reasons
+        assert path.pos_residual_m.max() <= 1e-8
+        clearance[gain] = robot.q_upper_rad[2] - path.q[:, 2]
+    assert clearance[0.5][5] > 0.1 > clearance[0.0][5]
+    assert np.all(clearance[0.5][1:] > clearance[0.0][1:])

@@ -100,6 +100,13 @@ def test_nan_in_the_nominal_path_names_the_step(robots):
         reach_nominal(synthetic_nominal(nan_at=4), T_OBJECT_GRASP, robots, T_WORLD_PART)
 
 
+def test_zero_quaternion_in_the_nominal_path_names_the_step(robots):
+    nominal = synthetic_nominal()
+    nominal.quats_wxyz[9] = 0.0
+    with pytest.raises(AgileError, match=r"quaternion at step 9 has norm 0, expected a unit quaternion"):
+        reach_nominal(nominal, T_OBJECT_GRASP, robots, T_WORLD_PART)
+
+
 def test_non_rigid_grasp_is_an_error(robots):
     bad = T_OBJECT_GRASP.copy()
     bad[0, 1] = 0.5

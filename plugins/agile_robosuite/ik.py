@@ -43,6 +43,8 @@ class IKOptions:
     max_iter_seed: int = 400  # first point, per seed
     n_seeds: int = 12
     nullspace_gain: float = 0.2  # pull towards home while seeding (redundant arms)
+    limit_zone_rad: float = 0.2  # while tracking, redundant arms push joints out of this zone ...
+    limit_gain: float = 0.5  # ... in the null space, by this fraction of the intrusion per point
     stall_iters: int = 25  # give up when the error has not improved for this long
     limit_margin_rad: float = 0.01  # closer than this to a limit = "at its limit"
     min_manipulability: float = 1e-3  # Yoshikawa sqrt(det J J^T) below this = near a singularity
@@ -71,8 +73,14 @@ def solve_pose(
     q_rest: np.ndarray | None = None,
     nullspace_gain: float = 0.0,
     spin_axis_flange: np.ndarray | None = None,
+    avoid_limits: bool = False,
 ) -> PoseSolution:
     """DLS iterations from ``q0`` to the base-frame flange pose (R_target (3,3), p_target (3,)).
+
+    ``avoid_limits``: on the first iteration, move joints that are within
+    ``opts.limit_zone_rad`` of a limit away from it in the task's null space
+    (only redundant arms have one); later iterations remove what leaks into
+    the task.
 
     ``spin_axis_flange`` (3,) unit: the rotation about this flange-fixed axis is
     left free (a 5-D task: the tool spins, e.g. a nutrunner driving a screw);
@@ -117,9 +125,17 @@ def solve_pose(
         A = J @ J.T
         A += (lam0_sq + c_sq * err_sq) * eye6
         dq = J.T @ np.linalg.solve(A, e)
+        z = None
         if nullspace_gain:
-            # DLS null-space projector: (I - J^+ J) z with J^+ = J^T A^-1.
             z = nullspace_gain * (q_rest - q)
+        elif avoid_limits and it == 0:
+            zone = opts.limit_zone_rad
+            intrude_lo = zone - (q - lo)  # > 0 inside the zone above the lower limit
+            intrude_hi = zone - (hi - q)
+            if intrude_lo.max() > 0.0 or intrude_hi.max() > 0.0:
+                z = opts.limit_gain * (np.maximum(intrude_lo, 0.0) - np.maximum(intrude_hi, 0.0))
+        if z is not None:
+            # DLS null-space projector: (I - J^+ J) z with J^+ = J^T A^-1.
             dq += z - J.T @ np.linalg.solve(A, J @ z)
         step = np.abs(dq).max()
         if step > opts.max_step_rad:
@@ -191,6 +207,7 @@ def solve_path(
 ) -> PathSolution:
     """IK for (n, 3, 3) rotations and (n, 3) positions of the flange in the base frame."""
     n = len(p_targets)
+    redundant = kin.dof > (5 if spin_axis_flange is not None else 6)
     q = np.zeros((n, kin.dof))
     pos = np.zeros(n)
     rot = np.zeros(n)
@@ -200,7 +217,8 @@ def solve_path(
             sol = solve_first(kin, q_start, q_home, R_targets[0], p_targets[0], opts, spin_axis_flange)
         else:
             sol = solve_pose(
-                kin, q[k - 1], R_targets[k], p_targets[k], opts, opts.max_iter_track, spin_axis_flange=spin_axis_flange
+                kin, q[k - 1], R_targets[k], p_targets[k], opts, opts.max_iter_track,
+                spin_axis_flange=spin_axis_flange, avoid_limits=redundant,
             )
         q[k], pos[k], rot[k], iters[k] = sol.q, sol.pos_residual_m, sol.rot_residual_rad, sol.iterations
     return PathSolution(q, pos, rot, iters)

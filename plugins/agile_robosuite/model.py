@@ -129,6 +129,8 @@ class RobosuiteRobot:
 
         T_base_flange = self._T_base_world @ T_world_object @ invert(T_flange_object)  # (n, 4, 4)
         q0 = self.q_home if q_start is None else np.asarray(q_start, dtype=float)
+        if q0.shape != (self.dof,) or not np.all(np.isfinite(q0)):
+            raise AgileError(f"robot '{name}': q_start must be {self.dof} finite joint angles, got {q0.tolist()}")
         spin_axis_flange = T_flange_object[:3, 2].copy() if spin_free else None  # object z in the flange frame
         sol = solve_path(
             self.kin, T_base_flange[:, :3, :3].copy(), T_base_flange[:, :3, 3].copy(), q0, self.q_home,
