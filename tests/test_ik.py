@@ -191,3 +191,14 @@ def test_redundant_arm_moves_away_from_a_joint_limit_while_tracking():
         clearance[gain] = robot.q_upper_rad[2] - path.q[:, 2]
     assert clearance[0.5][5] > 0.1 > clearance[0.0][5]
     assert np.all(clearance[0.5][1:] > clearance[0.0][1:])
+
+
+def test_spinning_tool_with_an_off_axis_tool_offset():
+    # The tool centre 20 mm off the flange axis: spinning about the object axis must not move the object.
+    robot = robot_from(ROBOT_YAMLS[1])
+    T_flange_object = pose_to_matrix([0.02, 0.0, 0.1], [0, 0, 0]) @ invert(T_OBJECT_GRASP)
+    T_world_object = T_WORLD_PART @ screwing_path()
+    path = robot.solve_path(T_world_object, T_flange_object, spin_free=True)
+    assert path.feasible, path.reasons
+    np.testing.assert_allclose(path.T_world_object[:, :3, 3], T_world_object[:, :3, 3], atol=1e-8)
+    np.testing.assert_allclose(path.T_world_object[:, :3, 2], T_world_object[:, :3, 2], atol=1e-7)

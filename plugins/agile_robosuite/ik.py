@@ -74,6 +74,7 @@ def solve_pose(
     nullspace_gain: float = 0.0,
     spin_axis_flange: np.ndarray | None = None,
     avoid_limits: bool = False,
+    point_flange: np.ndarray | None = None,
 ) -> PoseSolution:
     """DLS iterations from ``q0`` to the base-frame flange pose (R_target (3,3), p_target (3,)).
 
@@ -85,6 +86,9 @@ def solve_pose(
     ``spin_axis_flange`` (3,) unit: the rotation about this flange-fixed axis is
     left free (a 5-D task: the tool spins, e.g. a nutrunner driving a screw);
     the orientation error is then the tilt between the current and target axis.
+    ``point_flange`` (3,): the controlled point (default the flange origin);
+    with a free spin it must be a point on the spin axis (the object origin),
+    or the spin would move it.
     """
     model, data, fid = kin.model, kin.data, kin.frame_id
     lo, hi = kin.q_lower_rad, kin.q_upper_rad
@@ -98,7 +102,14 @@ def solve_pose(
     for it in range(max_iter + 1):
         J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
         M = data.oMf[fid]
-        e[:3] = p_target - M.translation
+        if point_flange is None:
+            e[:3] = p_target - M.translation
+        else:
+            r = M.rotation @ point_flange
+            e[:3] = p_target - (M.translation + r)
+            # v_point = v + w x r = v - skew(r) w
+            J = J.copy()
+            J[:3] -= np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]) @ J[3:]
         if spin_axis_flange is None:
             e[3:] = pin.log3(R_target @ M.rotation.T)
         else:
@@ -109,7 +120,8 @@ def solve_pose(
             s_norm = np.sqrt(cross @ cross)
             e[3:] = cross * (np.arctan2(s_norm, a_cur @ a_tgt) / s_norm) if s_norm > 1e-15 else 0.0
             # Remove the spin about the axis from the angular rows: it no longer costs anything.
-            J = J.copy()
+            if point_flange is None:
+                J = J.copy()
             J[3:] -= np.outer(a_cur, a_cur @ J[3:])
         err_sq = e @ e
         pos = np.sqrt(e[:3] @ e[:3])
@@ -167,16 +179,21 @@ def solve_first(
     p_target,
     opts: IKOptions,
     spin_axis_flange: np.ndarray | None = None,
+    point_flange: np.ndarray | None = None,
 ) -> PoseSolution:
     """The first path pose, from several seeds; prefers a reached pose away from joint limits."""
     best: PoseSolution | None = None
     fallback: PoseSolution | None = None
     for q0 in _seed_postures(kin, q_first, q_home, opts):
         sol = solve_pose(
-            kin, q0, R_target, p_target, opts, opts.max_iter_seed, q_home, opts.nullspace_gain, spin_axis_flange
+            kin, q0, R_target, p_target, opts, opts.max_iter_seed, q_home, opts.nullspace_gain, spin_axis_flange,
+            point_flange=point_flange,
         )
         # The damped null-space pull leaks into the task at the 1e-6 level: polish without it.
-        sol = solve_pose(kin, sol.q, R_target, p_target, opts, opts.max_iter_track, spin_axis_flange=spin_axis_flange)
+        sol = solve_pose(
+            kin, sol.q, R_target, p_target, opts, opts.max_iter_track, spin_axis_flange=spin_axis_flange,
+            point_flange=point_flange,
+        )
         if sol.reached(opts):
             if _limit_clearance(kin, sol.q) > opts.limit_margin_rad:
                 return sol
@@ -204,8 +221,12 @@ def solve_path(
     q_home: np.ndarray,
     opts: IKOptions,
     spin_axis_flange: np.ndarray | None = None,
+    point_flange: np.ndarray | None = None,
 ) -> PathSolution:
-    """IK for (n, 3, 3) rotations and (n, 3) positions of the flange in the base frame."""
+    """IK for (n, 3, 3) flange rotations and (n, 3) positions of the controlled point, in the base frame.
+
+    The controlled point is the flange origin, or ``point_flange`` (3,) in flange coordinates.
+    """
     n = len(p_targets)
     redundant = kin.dof > (5 if spin_axis_flange is not None else 6)
     q = np.zeros((n, kin.dof))
@@ -214,11 +235,11 @@ def solve_path(
     iters = np.zeros(n, dtype=int)
     for k in range(n):
         if k == 0:
-            sol = solve_first(kin, q_start, q_home, R_targets[0], p_targets[0], opts, spin_axis_flange)
+            sol = solve_first(kin, q_start, q_home, R_targets[0], p_targets[0], opts, spin_axis_flange, point_flange)
         else:
             sol = solve_pose(
                 kin, q[k - 1], R_targets[k], p_targets[k], opts, opts.max_iter_track,
-                spin_axis_flange=spin_axis_flange, avoid_limits=redundant,
+                spin_axis_flange=spin_axis_flange, avoid_limits=redundant, point_flange=point_flange,
             )
         q[k], pos[k], rot[k], iters[k] = sol.q, sol.pos_residual_m, sol.rot_residual_rad, sol.iterations
     return PathSolution(q, pos, rot, iters)

@@ -131,10 +131,17 @@ class RobosuiteRobot:
         q0 = self.q_home if q_start is None else np.asarray(q_start, dtype=float)
         if q0.shape != (self.dof,) or not np.all(np.isfinite(q0)):
             raise AgileError(f"robot '{name}': q_start must be {self.dof} finite joint angles, got {q0.tolist()}")
-        spin_axis_flange = T_flange_object[:3, 2].copy() if spin_free else None  # object z in the flange frame
+        if spin_free:
+            # Control the object origin (on the spin axis) and the axis direction; the spin is the tool's.
+            spin_axis_flange = T_flange_object[:3, 2].copy()  # object z in flange coordinates
+            point_flange = T_flange_object[:3, 3].copy()
+            p_targets = (self._T_base_world @ T_world_object)[:, :3, 3].copy()
+        else:
+            spin_axis_flange = point_flange = None
+            p_targets = T_base_flange[:, :3, 3].copy()
         sol = solve_path(
-            self.kin, T_base_flange[:, :3, :3].copy(), T_base_flange[:, :3, 3].copy(), q0, self.q_home,
-            self.ik_options, spin_axis_flange,
+            self.kin, T_base_flange[:, :3, :3].copy(), p_targets, q0, self.q_home,
+            self.ik_options, spin_axis_flange, point_flange,
         )
         T_world_flange = np.empty_like(T_world_object)
         manip = np.empty(len(sol.q))
