@@ -132,7 +132,7 @@ def main() -> None:
         for r in rows
     )
     print(json.dumps({
-        "bench": "ik_path", "ours": round(ours, 1), "peer": round(peer, 1), "unit": "path points/s (7-DoF, 1 core)",
+        "bench": "ik", "ours": round(ours, 1), "peer": round(peer, 1), "unit": "path points/s (7-DoF, 1 core)",
         "ratio": round(ours / peer, 3), "better": "higher",
         "notes": f"200-point warm-started path, tol 1e-7 m/1e-6 rad, peer mink 1.2 + daqp; {notes}",
     }))
