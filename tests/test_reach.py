@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -164,3 +165,29 @@ def test_cli_reach_screwing_assumes_a_spinning_tool(cli, synthetic_task):
     held = json.loads(cli("reach", "synthetic_screw", "--robots", "panda", "--no-tool-spin", "--json").stdout)
     assert held["spin_free"] is False
     assert held["robots"][0]["feasible"] is False and held["robots"][0]["reasons"]
+
+
+TASKS = sorted(p.parent.name for p in (Path(__file__).resolve().parents[1] / "tasks").glob("*/task.yaml"))
+
+
+@pytest.mark.parametrize("task_name", TASKS)
+def test_shipped_tasks_grasps_are_reachable_in_the_default_cell(task_name, robots):
+    # The real task's grasp and assembled pose, with a synthetic path (the trained nominal paths ship separately):
+    # 60 mm straight down onto the assembled pose, turning with the thread for screwing.
+    from agile_core.reach import task_spins
+    from agile_core.registry import default_registry
+
+    task = default_registry().task(task_name)
+    n = 31
+    s = np.linspace(0.0, 1.0, n)
+    pos = np.tile(task.assembled_pos_m, (n, 1))
+    pos[:, 2] += 0.06 * (1.0 - s)
+    angle = np.zeros(n)
+    if task_spins(task):
+        angle = task.unscrew_sign * -(0.06 * (1.0 - s)) / task.thread_pitch_m * 2 * np.pi
+    quat = np.stack([np.cos(angle / 2), 0 * angle, 0 * angle, np.sin(angle / 2)], axis=1)
+    nominal = NominalPath(task_name, "0" * 64, s, pos, quat)
+    result = reach_nominal(nominal, task.T_object_grasp, robots, T_WORLD_PART, spin_free=task_spins(task))
+    for r in result.to_dict()["robots"]:
+        assert r["feasible"], r["reasons"]
+        assert r["max_residual_mm"] <= 0.01 and r["min_manipulability"] > 0.05
