@@ -1,0 +1,343 @@
+"""Expected free energy on a discretization window (paper eqs. 7-9), pure math, no I/O.
+
+Two layers:
+
+* a dense reference on one grid (``expected_obs``, ``risk``, ``ambiguity_vector``,
+  ``paper_initial_state`` ...) written exactly as the equations, used by the
+  tests, the pymdp oracle and the recordings;
+* the batched engine (``rollout``, ``step_efe``, ``plane_efe``) that the
+  evaluator runs. Every matrix of the model factorizes over the two axes of a
+  projection plane (``A = A_u ⊗ A_v``, ``B = B_u ⊗ B_v``, ``D = D_u ⊗ D_v``)
+  and so does the state: the engine works on 10-cell 1-D marginals instead of
+  100-cell grids, and the blur is a 1-D Gaussian convolution. Entropies and
+  ambiguities of a product add up, and the probability of hitting the
+  preferred observation cell multiplies, which gives the plane's risk and
+  ambiguity exactly (tested against the dense reference).
+
+Epsilon convention (the only one): every logarithm is ``ln(max(x, 0) + EPS)``
+with ``EPS = 1e-16`` (pymdp's constant), so ``0 ln 0 = 0`` and nothing is ever
+``-inf``. The preferred observation ``C`` of a plane is noiseless:
+``C = softmax(ln(onehot + EPS))`` on the nominal observation cell, logged like
+everything else (this is also exactly what pymdp does to such a C), so each
+unit of predicted probability outside the preferred cell costs about
+``ln(1/(2 EPS)) = 36.0`` nats of risk. The paper's ``σ(½ ln x)`` is evaluated as
+``√x / Σ√x`` (exact, no log needed). A Gaussian width of zero is floored at
+``SIGMA_FLOOR_CELLS`` so a robot with zero Δx gets an exact shift.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.special import ndtr
+
+EPS = 1e-16
+SIGMA_FLOOR_CELLS = 1e-9
+MODES = ("paper", "exact")
+NOISES = ("constant", "accumulating")
+
+
+def safe_log(x: np.ndarray) -> np.ndarray:
+    """``ln(max(x, 0) + EPS)``: the one log used everywhere."""
+    return np.log(np.maximum(x, 0.0) + EPS)
+
+
+def normalize(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Divide by the sum along ``axis`` (the callers guarantee a positive sum)."""
+    return x / x.sum(axis=axis, keepdims=True)
+
+
+# --------------------------------------------------------------------------
+# Dense reference (one grid, written as the paper writes it)
+# --------------------------------------------------------------------------
+
+
+def expected_obs(A: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``q = A s``: (n_obs, n_state) @ (..., n_state) -> (..., n_obs)."""
+    return s @ A.T
+
+
+def ambiguity_vector(A: np.ndarray, eps: float = EPS) -> np.ndarray:
+    """``h_s = -Σ_o A_os ln A_os`` (n_state,): the entropy of each state's observation."""
+    return -(A * np.log(np.maximum(A, 0.0) + eps)).sum(axis=0)
+
+
+def risk(q: np.ndarray, ln_C: np.ndarray, eps: float = EPS) -> np.ndarray:
+    """``q · (ln q - ln C)``: KL of predicted from preferred observations, (..., n_obs) -> (...)."""
+    return (q * (np.log(np.maximum(q, 0.0) + eps) - ln_C)).sum(axis=-1)
+
+
+def efe(A: np.ndarray, s: np.ndarray, ln_C: np.ndarray, eps: float = EPS, eps_ambiguity: float | None = None):
+    """Eq. 9 as intended for one step: ``G = q·(ln q − ln C) + h·s``.
+
+    Returns ``(G, risk, ambiguity)``, each of shape ``s.shape[:-1]``.
+    ``eps_ambiguity`` defaults to ``eps`` (pymdp uses ``exp(-16)`` there).
+    """
+    q = expected_obs(A, s)
+    r = risk(q, ln_C, eps)
+    amb = s @ ambiguity_vector(A, eps if eps_ambiguity is None else eps_ambiguity)
+    return r + amb, r, amb
+
+
+def log_softmax(c: np.ndarray) -> np.ndarray:
+    """Normalized log-preferences ``c - logsumexp(c)`` along the last axis."""
+    m = c.max(axis=-1, keepdims=True)
+    return c - m - np.log(np.exp(c - m).sum(axis=-1, keepdims=True))
+
+
+def preference_log(obs_index, n_obs: int) -> np.ndarray:
+    """``ln C`` of a noiseless preferred observation: ``C = softmax(ln(onehot + EPS))``, logged as ``ln(C + EPS)``.
+
+    (...,) int -> (..., n_obs). This is exactly what pymdp does to a raw
+    log-preference ``ln(onehot + EPS)``, so both sides agree.
+    """
+    onehot = np.arange(n_obs) == np.asarray(obs_index)[..., None]
+    return safe_log(np.exp(log_softmax(np.log(onehot + EPS))))
+
+
+def preference_log_grid(obs_u, obs_v, n_obs: int) -> np.ndarray:
+    """``ln C`` over a plane's observation grid (n_obs² cells, index o_v * n_obs + o_u), one-hot on (o_u, o_v)."""
+    return preference_log(np.asarray(obs_v) * n_obs + np.asarray(obs_u), n_obs * n_obs)
+
+
+def preference_hit_miss(n_cells: int) -> tuple[float, float]:
+    """``(ln C_hit, ln C_miss)`` of :func:`preference_log` over ``n_cells`` observation cells."""
+    z = 1.0 + n_cells * EPS
+    return float(np.log((1.0 + EPS) / z + EPS)), float(np.log(EPS / z + EPS))
+
+
+def paper_initial_state(D: np.ndarray, A: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """Eq. 7: ``s_1 = σ(½(ln D + ln Aᵀo))`` = normalized ``√(D ⊙ Aᵀo)``."""
+    return normalize(np.sqrt(np.maximum(D * (o @ A), 0.0)))
+
+
+def exact_initial_state(D: np.ndarray, A: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """Bayes' rule without the ½: ``s_1 ∝ D ⊙ Aᵀo``."""
+    return normalize(np.maximum(D * (o @ A), 0.0))
+
+
+def paper_step(B: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Eq. 8: ``s_τ = σ(½ ln(B s_τ-1))`` = normalized ``√(B s)``."""
+    return normalize(np.sqrt(np.maximum(s @ B.T, 0.0)))
+
+
+def exact_step(B: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The exact prediction ``s_τ = B s_τ-1``."""
+    return s @ B.T
+
+
+# --------------------------------------------------------------------------
+# 1-D factors of the window model
+# --------------------------------------------------------------------------
+
+
+def overlap_matrix(n_state: int, n_obs: int) -> np.ndarray:
+    """``A`` of one axis (n_obs, n_state): the fraction of each state cell inside each observation cell.
+
+    Both grids cover the same interval; columns sum to 1.
+    """
+    s_edges = np.arange(n_state + 1) / n_state
+    o_edges = np.arange(n_obs + 1) / n_obs
+    lo = np.maximum(o_edges[:-1, None], s_edges[None, :-1])
+    hi = np.minimum(o_edges[1:, None], s_edges[None, 1:])
+    A = np.clip(hi - lo, 0.0, None) * n_state
+    return A / A.sum(axis=0, keepdims=True)
+
+
+def transition_matrices(shift_cells: np.ndarray, sigma_cells: np.ndarray, n: int) -> np.ndarray:
+    """``B`` of one axis, materialized: (...,) int shift, (...,) width in cells -> (..., n, n).
+
+    Column i is a Gaussian of width ``sigma`` centred on cell ``i + shift``
+    (the nominal move from the cell of p_τ to the cell of p_τ+1), integrated
+    over the cells; the two edge cells absorb the tails, so every column sums
+    to 1 and mass that would leave the window stays on its border.
+    """
+    shift = np.asarray(shift_cells)[..., None, None]
+    sigma = np.maximum(np.asarray(sigma_cells, dtype=float), SIGMA_FLOOR_CELLS)[..., None, None]
+    j = np.arange(1, n)[:, None]  # interior cell edges (edge j lies between cells j-1 and j)
+    i = np.arange(n)[None, :]
+    cdf = ndtr((j - i - shift - 0.5) / sigma)  # (..., n-1, n): P(x < edge j) for source i
+    shape = cdf.shape[:-2] + (1, n)
+    cdf = np.concatenate([np.zeros(shape), cdf, np.ones(shape)], axis=-2)
+    return np.diff(cdf, axis=-2)
+
+
+class TransitionTable:
+    """Applies many 1-D ``B`` matrices without building them (cells-first layout: states are (n, P)).
+
+    ``B`` depends on the step only through the integer shift and the width; for
+    each distinct width the cumulative Gaussian at every half-integer offset is
+    tabulated once (a few dozen ``ndtr`` calls). A batch of states is shifted
+    onto an extended axis and multiplied by one small Toeplitz matrix per
+    width. Under the static model there is one width per robot and the
+    columns of one robot are contiguous, so each width is one BLAS call on a
+    view. Cells come first so every elementwise operation runs along the long
+    batch axis.
+    """
+
+    def __init__(self, sigma_cells: np.ndarray, n: int):
+        sigma = np.maximum(np.asarray(sigma_cells, dtype=float).ravel(), SIGMA_FLOOR_CELLS)
+        self.n = n
+        self.values, self.group = np.unique(sigma, return_inverse=True)
+        # Shifted source positions x span [-(n-1), 2n-2] (index x + n - 1); interior edges j = 1..n-1.
+        x = np.arange(-(n - 1), 2 * n - 1)
+        j = np.arange(1, n)
+        self.cdfT = ndtr((j[:, None] - x[None, :] - 0.5)[None] / self.values[:, None, None])  # (G, n-1, 3n-2)
+        # For a fixed source i: mass below every shifted edge e = j - k in [2-n, 2n-2].
+        e = np.arange(2 - n, 2 * n - 1)
+        i = np.arange(n)
+        self.edgeT = ndtr((e[:, None] - i[None, :] - 0.5)[None] / self.values[:, None, None])  # (G, 3n-3, n)
+
+    def _grouped(self, tab: np.ndarray, v: np.ndarray, group: np.ndarray, out: np.ndarray) -> None:
+        """out[:, p] = tab[group[p]] @ v[:, p] for (G, a, b) tab, (b, P) v, (a, P) out."""
+        P = v.shape[1]
+        if len(self.values) == 1:
+            np.matmul(tab[0], v, out=out)
+            return
+        cut = np.flatnonzero(group[1:] != group[:-1]) + 1
+        if len(cut) < 4 * len(self.values):  # contiguous runs (static model)
+            edges = np.concatenate([[0], cut, [P]])
+            for a, b in zip(edges[:-1], edges[1:]):
+                out[:, a:b] = tab[group[a]] @ v[:, a:b]
+        else:
+            out[:] = np.einsum("pab,bp->ap", tab[group], v)
+
+    def apply(self, v: np.ndarray, shift: np.ndarray, group: np.ndarray) -> np.ndarray:
+        """``B v`` for a batch: v (n, P), shift (P,) int in [-(n-1), n-1], group (P,) -> (n, P)."""
+        n = self.n
+        P = v.shape[1]
+        ext = np.zeros((3 * n - 2, P))
+        ext[np.arange(n)[:, None] + (shift[None, :] + (n - 1)), np.arange(P)[None, :]] = v
+        F = np.empty((n - 1, P))
+        self._grouped(self.cdfT, ext, group, F)
+        return cells_from_cdf(F, v.sum(axis=0))
+
+    def edge_cdf(self, v: np.ndarray, group: np.ndarray) -> np.ndarray:
+        """Blurred mass of v below every shifted edge: (n, P), (P,) -> (3n-3, P).
+
+        Row ``e + (n-2)`` holds ``Σ_i v_i Φ((e - i - ½)/σ)`` for e in
+        [2-n, 2n-2]; a step with shift k then has ``P(x < edge j) = H[j - k]``,
+        so the blur of one state under every shift costs one small matmul.
+        """
+        H = np.empty((3 * self.n - 3, v.shape[1]))
+        self._grouped(self.edgeT, v, group, H)
+        return H
+
+
+def cells_from_cdf(F: np.ndarray, total) -> np.ndarray:
+    """Cell masses from the mass below each interior edge: (n-1, ...) -> (n, ...); edges absorb the tails."""
+    out = np.empty((F.shape[0] + 1,) + F.shape[1:])
+    out[0] = F[0]
+    np.subtract(F[1:], F[:-1], out=out[1:-1])
+    np.subtract(total, F[-1], out=out[-1])
+    return np.maximum(out, 0.0, out=out)
+
+
+# --------------------------------------------------------------------------
+# Batched window engine
+# --------------------------------------------------------------------------
+
+
+def rollout(
+    start_cell: np.ndarray,
+    start_obs: np.ndarray,
+    sigma_start: np.ndarray,
+    window_of: np.ndarray,
+    pos_in_window: np.ndarray,
+    shift: np.ndarray,
+    cum_shift: np.ndarray,
+    sigma_step: np.ndarray,
+    A: np.ndarray,
+    mode: str = "paper",
+    noise: str = "constant",
+):
+    """Predicted 1-D state marginals of Q independent problems (e.g. robot × axis) over W windows and T steps.
+
+    Window level, (Q, W): ``start_cell`` (int) state cell of the robot's
+    realized start, around which D is a Gaussian of width ``sigma_start``
+    cells (eq. 7's D); ``start_obs`` (int) its observation cell (eq. 7's o_1).
+    Step level, steps of all windows in time order: ``window_of`` (T,) and
+    ``pos_in_window`` (T,) place each step; ``shift`` (Q, T) int is the nominal
+    cell shift (B's nominal part), ``cum_shift`` (Q, T) int the nominal shift
+    from the window start to the step's origin, ``sigma_step`` (Q, T) the Δx
+    of the step in cells (B's blur).
+
+    ``noise="constant"``: every step blurs the noiseless nominal state once
+    (the robot observes itself, errors do not pile up): ``s_τ = B_τ-1 s̄_τ-1``
+    where ``s̄_τ-1`` is s_1 carried along the nominal shifts without noise (the
+    shift is not absorbed at the window edge until the blur).
+    ``"accumulating"``: ``s_τ = B_τ-1 s_τ-1``. ``mode="paper"`` applies eq.
+    7/8's ``σ(½ ln ·)`` to every prediction, ``"exact"`` the plain rollout.
+
+    Returns ``(s1, s)`` cells first: (n, Q, W) window starts, (n, Q, T) steps.
+    """
+    if mode not in MODES or noise not in NOISES:
+        raise ValueError(f"mode {mode!r} / noise {noise!r}: choose mode from {MODES}, noise from {NOISES}")
+    Q, W = start_cell.shape
+    T = len(window_of)
+    n = A.shape[1]
+    squash = np.sqrt if mode == "paper" else (lambda x: x)
+    table = TransitionTable(np.concatenate([sigma_start.ravel(), sigma_step.ravel()]), n)
+    group_start = table.group[: Q * W]
+    group_step = table.group[Q * W :]
+
+    onehot = (np.arange(n)[:, None] == start_cell.reshape(1, -1)).astype(float)  # (n, Q*W)
+    D = table.apply(onehot, np.zeros(Q * W, dtype=int), group_start)
+    s1 = normalize(squash(D * A[start_obs.ravel()].T), axis=0)  # eq. 7 (o_1 one-hot: Aᵀo = row of A)
+
+    if noise == "constant":
+        total = (cum_shift + shift).ravel()  # (Q*T,) shift from the window start
+        col = (np.arange(Q)[:, None] * W + window_of[None, :]).ravel()  # window-start column of each step
+        gs = group_step.reshape(Q, T)
+        if np.all(gs == gs[:, :1]):
+            H = table.edge_cdf(s1, np.repeat(gs[:, 0], W))  # (3n-3, Q*W)
+            F = H[np.arange(1, n)[:, None] - total[None, :] + (n - 2), col[None, :]]  # (n-1, Q*T)
+            pred = cells_from_cdf(F, 1.0)
+        else:  # Δx varies along the path (configuration model): one apply per step
+            pred = table.apply(s1[:, col], total, group_step)
+        s = normalize(squash(pred), axis=0).reshape(n, Q, T)
+    else:
+        s = np.empty((n, Q, T))
+        s1q = s1.reshape(n, Q, W)
+        for t in range(int(pos_in_window.max()) + 1):
+            sel = np.flatnonzero(pos_in_window == t)  # steps that are the t-th of their window
+            prev = s1q[:, :, window_of[sel]] if t == 0 else s[:, :, sel - 1]  # a window's steps are consecutive
+            k = len(sel)
+            rows = (np.arange(Q)[:, None] * T + sel[None, :]).ravel()
+            nxt = table.apply(prev.reshape(n, Q * k), shift.ravel()[rows], group_step[rows])
+            s[:, :, sel] = normalize(squash(nxt), axis=0).reshape(n, Q, k)
+    return s1.reshape(n, Q, W), s
+
+
+def step_efe(states: np.ndarray, A: np.ndarray, obs_nominal: np.ndarray):
+    """Per-axis parts of risk and ambiguity of 1-D marginals (cells first).
+
+    states (n, ...) with preferred observation cells obs_nominal (...) int ->
+    ``(neg_entropy, q_hit, ambiguity)`` each (...): ``Σ q ln q`` of the
+    predicted observation marginal, its probability of the preferred cell,
+    and ``h·s``. :func:`plane_efe` combines two axes into a plane's values.
+    """
+    n = states.shape[0]
+    batch = states.shape[1:]
+    S = states.reshape(n, -1)
+    q = A @ S  # (n_obs, P)
+    neg_entropy = (q * safe_log(q)).sum(axis=0)
+    q_hit = q[np.asarray(obs_nominal).ravel(), np.arange(S.shape[1])]
+    amb = ambiguity_vector(A) @ S
+    return neg_entropy.reshape(batch), q_hit.reshape(batch), amb.reshape(batch)
+
+
+def plane_efe(parts_u, parts_v, n_obs: int):
+    """A plane's ``(risk, ambiguity)`` from the :func:`step_efe` parts of its two axes.
+
+    For the product state ``s_u ⊗ s_v`` with ``A = A_u ⊗ A_v``: ``q = q_u ⊗ q_v``,
+    ``Σ q ln q = Σ q_u ln q_u + Σ q_v ln q_v``, ``h·s = h_u·s_u + h_v·s_v``, and
+    the preferred cell is hit with probability ``q_hit,u · q_hit,v``; so
+    ``risk = Σ q ln q − [H ln C_hit + (1 − H) ln C_miss]`` with the plane's
+    one-hot C over ``n_obs²`` cells (equal to the dense grid value to ~EPS).
+    """
+    ne_u, hit_u, amb_u = parts_u
+    ne_v, hit_v, amb_v = parts_v
+    ln_hit, ln_miss = preference_hit_miss(n_obs * n_obs)
+    H = hit_u * hit_v
+    risk = ne_u + ne_v - (H * ln_hit + (1.0 - H) * ln_miss)
+    return risk, amb_u + amb_v

@@ -1,0 +1,392 @@
+"""The ``aif`` evaluator: expected free energy of every robot's realization of a nominal path.
+
+The math lives in :mod:`agile_aif.discretize` (planes, windows, cells) and
+:mod:`agile_aif.efe` (A, B, C, D, rollout, risk, ambiguity); this module
+checks the inputs, batches all robots × planes × axes × windows into one
+rollout and turns the arrays into Scores (eqs. 10-11).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from agile_aif import efe
+from agile_aif.discretize import PLANE_COORDS, Windows, make_windows
+from agile_core.errors import AgileError, ConfigError
+from agile_core.interfaces import Candidate, NominalPath, Score
+
+DEFAULTS: dict[str, Any] = {
+    "mode": "paper",
+    "noise": "constant",
+    "state_cells": 10,
+    "obs_cells": 8,
+    "cell_size_m": 1e-4,
+}
+
+
+def softmax_neg(G: np.ndarray) -> np.ndarray:
+    """Eq. 11's ``σ(−G)`` over the given robots (stable: shifted by the minimum)."""
+    z = np.exp(-(G - G.min()))
+    return z / z.sum()
+
+
+def check_options(name: str, options: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """Merge ``options`` into ``defaults``; unknown names raise a ConfigError listing the valid ones."""
+    unknown = sorted(set(options) - set(defaults))
+    if unknown:
+        raise ConfigError(
+            f"unknown option(s) {', '.join(unknown)} for evaluator '{name}'; valid: {', '.join(sorted(defaults))}"
+        )
+    return {**defaults, **options}
+
+
+def check_nominal(nominal: NominalPath, evaluator: str) -> np.ndarray:
+    """(n, 3) finite positions with n >= 2, or an AgileError saying what is wrong."""
+    pos = np.asarray(nominal.positions_m, dtype=float)
+    if pos.ndim != 2 or pos.shape[1] != 3 or len(pos) < 2:
+        raise AgileError(
+            f"evaluator '{evaluator}': nominal path of task '{nominal.task}' has {len(pos)} point(s) "
+            f"(shape {pos.shape}); at least 2 are needed to have a step to evaluate"
+        )
+    bad = ~np.isfinite(pos).all(axis=1)
+    if bad.any():
+        raise AgileError(
+            f"evaluator '{evaluator}': nominal path of task '{nominal.task}' has non-finite positions at "
+            f"point(s) {np.nonzero(bad)[0][:5].tolist()}; re-export the path"
+        )
+    return pos
+
+
+def check_candidate(c: Candidate, n: int, evaluator: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """A feasible candidate's (n,) dx_m and (n, 3) realized positions (or None), validated."""
+    dx = np.asarray(c.dx_m, dtype=float)
+    if dx.shape != (n,):
+        raise AgileError(f"evaluator '{evaluator}': robot '{c.name}' has dx_m of shape {dx.shape}; expected ({n},)")
+    if not np.isfinite(dx).all() or (dx < 0).any():
+        raise AgileError(
+            f"evaluator '{evaluator}': robot '{c.name}' has a negative or non-finite displacement error dx_m "
+            f"(min {np.nanmin(dx) if np.isfinite(dx).any() else 'nan'}); check its stiffness and repeatability"
+        )
+    pos = c.positions_m
+    if pos is not None:
+        pos = np.asarray(pos, dtype=float)
+        if pos.shape != (n, 3):
+            raise AgileError(
+                f"evaluator '{evaluator}': robot '{c.name}' realized {pos.shape[0]} positions; expected ({n}, 3)"
+            )
+        if not np.isfinite(pos).all():
+            raise AgileError(
+                f"evaluator '{evaluator}': robot '{c.name}' is marked feasible but its realized path has "
+                f"non-finite positions"
+            )
+    return dx, pos
+
+
+@dataclass
+class AifDetails:
+    """Everything behind the scores, for recordings and plots. R = feasible robots, W windows, L steps."""
+
+    robots: list[str]  # (R,) feasible robot names
+    candidate_index: np.ndarray  # (R,) index of each into the candidate list
+    mode: str
+    noise: str
+    G: np.ndarray  # (R, 2, W, L) per robot, plane, window, step (0 where mask is False)
+    risk: np.ndarray  # (R, 2, W, L)
+    ambiguity: np.ndarray  # (R, 2, W, L)
+    belief: np.ndarray | None  # (R, 2, W, L+1, N, N) s[..., i_v, i_u]; index 0 is eq. 7's s_1
+    mask: np.ndarray  # (W, L) valid steps
+    policy_step: np.ndarray  # (W, L) policy step (0..n-2) of each window step, -1 where masked
+    point_index: np.ndarray  # (W, L+1) sub-point of each window point
+    G_total: np.ndarray  # (R,) eq. 10
+    G_plane: np.ndarray  # (R, 2)
+    G_window: np.ndarray  # (R, W) summed over planes
+    G_step: np.ndarray  # (R, 2, n-1) per policy step and plane
+    probability: np.ndarray  # (R,) eq. 11
+    nominal_sub_world_m: np.ndarray  # (n_sub, 3) nominal path with sub-steps
+    pca_mean_world_m: np.ndarray  # (3,)
+    pca_axes_world: np.ndarray  # (3, 3) rows PC1..PC3
+    pca_eigenvalues_m2: np.ndarray  # (3,)
+    plane_normal_world: np.ndarray  # (2, 3)
+    plane_axes_world: np.ndarray  # (2, 2, 3) the (u, v) axes of each plane
+    window_origin_world_m: np.ndarray  # (2, W, 3) world position of the corner of cell (0, 0)
+    cell_size_m: float
+    obs_cell_size_m: float
+    state_cells: int
+    obs_cells: int
+
+    def cell_centres_world(self, plane: int, window: int) -> np.ndarray:
+        """(N, N, 3) world position of every state cell centre of one window ([i_v, i_u])."""
+        c = (np.arange(self.state_cells) + 0.5) * self.cell_size_m
+        u, v = self.plane_axes_world[plane]
+        o = self.window_origin_world_m[plane, window]
+        return o + c[None, :, None] * u + c[:, None, None] * v
+
+
+class AifEvaluator:
+    """Active-Inference EFE evaluator (paper §III-C, §IV; corrected math in docs/evaluators.md)."""
+
+    name = "aif"
+
+    def __init__(self, **options):
+        opts = check_options(self.name, options, DEFAULTS)
+        if opts["mode"] not in efe.MODES:
+            raise ConfigError(f"evaluator 'aif': unknown mode '{opts['mode']}'; choose one of {', '.join(efe.MODES)}")
+        if opts["noise"] not in efe.NOISES:
+            raise ConfigError(
+                f"evaluator 'aif': unknown noise '{opts['noise']}'; choose one of {', '.join(efe.NOISES)}"
+            )
+        n, m, c = opts["state_cells"], opts["obs_cells"], opts["cell_size_m"]
+        if not (isinstance(n, (int, np.integer)) and n >= 2):
+            raise ConfigError(f"evaluator 'aif': state_cells must be an integer >= 2, got {n!r}")
+        if not (isinstance(m, (int, np.integer)) and 1 <= m <= n):
+            raise ConfigError(f"evaluator 'aif': obs_cells must be an integer in 1..state_cells ({n}), got {m!r}")
+        if not (isinstance(c, (int, float)) and np.isfinite(c) and c > 0):
+            raise ConfigError(f"evaluator 'aif': cell_size_m must be a positive number of metres, got {c!r}")
+        self.mode, self.noise = opts["mode"], opts["noise"]
+        self.state_cells, self.obs_cells, self.cell_size_m = int(n), int(m), float(c)
+        self.A = efe.overlap_matrix(self.state_cells, self.obs_cells)  # (M, N) per axis
+        self._cache: OrderedDict[bytes, Windows] = OrderedDict()
+
+    @property
+    def options(self) -> dict[str, Any]:
+        return {
+            "mode": self.mode,
+            "noise": self.noise,
+            "state_cells": self.state_cells,
+            "obs_cells": self.obs_cells,
+            "cell_size_m": self.cell_size_m,
+        }
+
+    # -- discretization (robot-independent, cached per path) -----------------
+    def windows(self, positions_m: np.ndarray) -> Windows:
+        key = np.ascontiguousarray(positions_m).tobytes()
+        win = self._cache.get(key)
+        if win is None:
+            win = make_windows(positions_m, self.cell_size_m, self.state_cells, self.obs_cells)
+            self._cache[key] = win
+            if len(self._cache) > 16:
+                self._cache.popitem(last=False)
+        return win
+
+    # -- the computation -----------------------------------------------------
+    def _compute(self, nominal: NominalPath, candidates: Sequence[Candidate], beliefs: bool = False):
+        """Per-step risk and ambiguity (R, 2, T) of the feasible candidates (and 1-D beliefs)."""
+        pos = check_nominal(nominal, self.name)
+        n = len(pos)
+        idx = [i for i, c in enumerate(candidates) if c.feasible]
+        dxs, real = [], []
+        for i in idx:
+            dx, p = check_candidate(candidates[i], n, self.name)
+            dxs.append(dx)
+            real.append(pos if p is None else p)
+        win = self.windows(pos)
+        R = len(idx)
+        if R == 0:
+            return idx, win, None
+        N, M, c = self.state_cells, self.obs_cells, self.cell_size_m
+        W, T = win.n_windows, win.n_steps
+
+        # One 1-D problem per robot and principal axis (the planes share PC3).
+        coords = win.axes.coords(np.stack(real))  # (R, n, 3)
+        a0, a1 = coords[:, win.seg_index], coords[:, win.seg_index + 1]
+        coords_r = a0 + win.seg_frac[None, :, None] * (a1 - a0)  # (R, n_sub, 3)
+        dx_sub = win.resample(np.stack(dxs).T).T  # (R, n_sub)
+        rel = coords_r[:, win.start].transpose(0, 2, 1) - win.lo_m[None]  # (R, 3, W)
+        start_cell = np.clip(np.floor(rel / c), 0, N - 1).astype(int)
+        start_obs = np.clip(np.floor(rel / win.obs_cell_size_m), 0, M - 1).astype(int)
+        sigma_start = np.broadcast_to((dx_sub[:, win.start] / c)[:, None, :], (R, 3, W))
+        sigma_step = np.broadcast_to((dx_sub[:, 1:] / c)[:, None, :], (R, 3, T))
+        shift = np.broadcast_to(win.cell_to - win.cell_from, (R, 3, T))
+        cum = np.broadcast_to(win.cell_from - win.cell_start[:, win.window_of], (R, 3, T))
+        Q = R * 3
+        s1, s = efe.rollout(
+            start_cell.reshape(Q, W),
+            start_obs.reshape(Q, W),
+            sigma_start.reshape(Q, W),
+            win.window_of,
+            win.pos_in_window,
+            shift.reshape(Q, T),
+            cum.reshape(Q, T),
+            sigma_step.reshape(Q, T),
+            self.A,
+            mode=self.mode,
+            noise=self.noise,
+        )
+        s = s.reshape(N, R, 3, T)  # cells first
+        parts = efe.step_efe(s, self.A, np.broadcast_to(win.obs_to, (R, 3, T)))  # 3 × (R, 3, T)
+        risk = np.empty((R, 2, T))
+        amb = np.empty((R, 2, T))
+        for p, (du, dv) in enumerate(PLANE_COORDS):
+            risk[:, p], amb[:, p] = efe.plane_efe([x[:, du] for x in parts], [x[:, dv] for x in parts], M)
+        marginals = None
+        if beliefs:
+            marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))
+        return idx, win, (risk + amb, risk, amb, marginals, dxs)
+
+    def _plane_beliefs(self, win: Windows, s1: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """1-D marginals (R, 3, W, N), (R, 3, T, N) -> grids (R, 2, W, L+1, N_v, N_u)."""
+        R, N = s.shape[0], self.state_cells
+        W, L = win.n_windows, win.max_len
+        per_point = np.empty((R, 3, W, L + 1, N))
+        per_point[:, :, :, 0] = s1
+        per_point[:, :, :, 1:] = win.padded(s.transpose(0, 1, 3, 2)).transpose(0, 1, 3, 4, 2)
+        # Padding repeats the window's last state so every grid is a distribution.
+        last = per_point[:, :, np.arange(W), win.length]  # (R, 3, W, N)
+        pad = ~np.concatenate([np.ones((W, 1), bool), win.mask], axis=1)  # (W, L+1)
+        per_point = np.where(pad[None, None, :, :, None], last[:, :, :, None], per_point)
+        grids = [per_point[:, d[1], ..., :, None] * per_point[:, d[0], ..., None, :] for d in PLANE_COORDS]
+        return np.stack(grids, axis=1)
+
+    def details(self, nominal_world: NominalPath, candidates: Sequence[Candidate], beliefs: bool = True) -> AifDetails:
+        """All arrays behind :meth:`evaluate` (feasible robots only)."""
+        idx, win, res = self._compute(nominal_world, candidates, beliefs=beliefs)
+        n = len(nominal_world)
+        R, W, L, T = len(idx), win.n_windows, win.max_len, win.n_steps
+        if res is None:
+            G = risk = amb = np.zeros((0, 2, T))
+            belief = np.zeros((0, 2, W, L + 1, self.state_cells, self.state_cells)) if beliefs else None
+        else:
+            G, risk, amb, marg, _ = res
+            belief = self._plane_beliefs(win, *marg) if beliefs else None
+        G_step = np.zeros((R, 2, n - 1))
+        G_window = np.zeros((R, W))
+        if R:
+            np.add.at(G_step, (slice(None), slice(None), win.step_of_transition), G)
+            np.add.at(G_window, (slice(None), win.window_of), G.sum(axis=1))
+        G_total = G.sum(axis=(1, 2))
+        ax = win.axes
+        origin = np.empty((2, W, 3))
+        pts = win.point_index()
+        for p, d in enumerate(PLANE_COORDS):
+            depth = win.coords_m[pts, p].mean(axis=1)  # (W,) mean coordinate along the plane's normal
+            origin[p] = (
+                ax.mean_m
+                + win.lo_m[d[0]][:, None] * ax.axes[d[0]]
+                + win.lo_m[d[1]][:, None] * ax.axes[d[1]]
+                + depth[:, None] * ax.axes[p]
+            )
+        return AifDetails(
+            robots=[candidates[i].name for i in idx],
+            candidate_index=np.array(idx, dtype=int),
+            mode=self.mode,
+            noise=self.noise,
+            G=win.padded(G),
+            risk=win.padded(risk),
+            ambiguity=win.padded(amb),
+            belief=belief,
+            mask=win.mask,
+            policy_step=win.padded(win.step_of_transition, fill=-1),
+            point_index=pts,
+            G_total=G_total,
+            G_plane=G.sum(axis=2),
+            G_window=G_window,
+            G_step=G_step,
+            probability=softmax_neg(G_total) if R else np.zeros(0),
+            nominal_sub_world_m=ax.mean_m + win.coords_m @ ax.axes,
+            pca_mean_world_m=ax.mean_m,
+            pca_axes_world=ax.axes,
+            pca_eigenvalues_m2=ax.eigenvalues_m2,
+            plane_normal_world=ax.axes[:2].copy(),
+            plane_axes_world=np.stack([ax.axes[list(d)] for d in PLANE_COORDS]),
+            window_origin_world_m=origin,
+            cell_size_m=self.cell_size_m,
+            obs_cell_size_m=win.obs_cell_size_m,
+            state_cells=self.state_cells,
+            obs_cells=self.obs_cells,
+        )
+
+    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> list[Score]:
+        """One Score per candidate (same order): score = G (eq. 10), probability = σ(−G) (eq. 11)."""
+        idx, win, res = self._compute(nominal_world, candidates)
+        out: list[Score | None] = [None] * len(candidates)
+        if res is not None:
+            G, risk, amb, _, dxs = res
+            totals = G.sum(axis=(1, 2))
+            prob = softmax_neg(totals)
+            normals = [[round(float(x), 6) for x in v] for v in win.axes.axes[:2]]
+            G_plane, risk_plane, amb_plane = G.sum(axis=2), risk.sum(axis=2), amb.sum(axis=2)  # (R, 2)
+            window_G = np.zeros((len(idx), win.n_windows))
+            np.add.at(window_G, (slice(None), win.window_of), G.sum(axis=1))
+            window_G = np.round(window_G, 6).tolist()
+            worst = G.reshape(len(idx), -1).argmax(axis=1)
+            for r, i in enumerate(idx):
+                p_, t_ = divmod(int(worst[r]), win.n_steps)
+                out[i] = Score(
+                    name=candidates[i].name,
+                    feasible=True,
+                    score=float(totals[r]),
+                    probability=float(prob[r]),
+                    dx_mm=float(dxs[r].max() * 1e3),
+                    reasons=list(candidates[i].reasons),
+                    breakdown={
+                        "evaluator": self.name,
+                        **self.options,
+                        "G": float(totals[r]),
+                        "risk": float(risk_plane[r].sum()),
+                        "ambiguity": float(amb_plane[r].sum()),
+                        "planes": [
+                            {
+                                "plane": p,
+                                "normal": normals[p],
+                                "G": float(G_plane[r, p]),
+                                "risk": float(risk_plane[r, p]),
+                                "ambiguity": float(amb_plane[r, p]),
+                            }
+                            for p in range(2)
+                        ],
+                        "window_G": window_G[r],
+                        "worst_step": {
+                            "step": int(win.step_of_transition[t_]),
+                            "window": int(win.window_of[t_]),
+                            "plane": int(p_),
+                            "G": float(G[r, p_, t_]),
+                        },
+                        "n_windows": int(win.n_windows),
+                        "n_steps": len(nominal_world) - 1,
+                        "n_substeps": int(win.n_steps),
+                    },
+                )
+        for i, c in enumerate(candidates):
+            if out[i] is None:
+                out[i] = Score(
+                    name=c.name,
+                    feasible=False,
+                    score=None,
+                    probability=None,
+                    dx_mm=None,
+                    reasons=list(c.reasons) or ["infeasible"],
+                )
+        return out
+
+    def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> "StepScores":
+        """Per-step G of every feasible robot, for the threshold evaluator."""
+        idx, win, res = self._compute(nominal_world, candidates)
+        values: list[np.ndarray | None] = [None] * len(candidates)
+        if res is not None:
+            for r, i in enumerate(idx):
+                values[i] = res[0][r]  # (2, T) in time order
+        names = [
+            f"plane {p} (normal PC{p + 1} = [{', '.join(f'{x:.2f}' for x in win.axes.axes[p])}])" for p in range(2)
+        ]
+        return StepScores(
+            values=values,
+            policy_step=win.step_of_transition,
+            window=win.window_of,
+            plane_names=names,
+            quantity="G",
+        )
+
+
+@dataclass
+class StepScores:
+    """Per-step values an evaluator exposes so that a threshold can be applied to them."""
+
+    values: list[np.ndarray | None]  # per candidate: (n_planes, n_steps) or None (infeasible)
+    policy_step: np.ndarray  # (n_steps,) policy step of each column
+    window: np.ndarray  # (n_steps,) window of each column
+    plane_names: list[str]  # (n_planes,)
+    quantity: str  # what the values are ("G", "displacement_mm")

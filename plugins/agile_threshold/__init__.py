@@ -1,0 +1,16 @@
+"""Evaluator plugin ``threshold`` (paper §V): a robot whose per-step G exceeds a threshold is unsuitable."""
+
+from __future__ import annotations
+
+from agile_core.hookspecs import hookimpl
+
+
+def _factory(**options):
+    from agile_threshold.evaluator import ThresholdEvaluator
+
+    return ThresholdEvaluator(**options)
+
+
+@hookimpl
+def agile_register_evaluators(register):
+    register("threshold", _factory)

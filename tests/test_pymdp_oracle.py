@@ -1,0 +1,131 @@
+"""Cross-checks against pymdp 0.0.7.1 (numpy API: pymdp.maths, pymdp.control).
+
+pymdp returns the *negative* EFE, excludes the current step (it rolls states
+forward from qs with B and scores only the predicted steps), and re-applies a
+softmax to C followed by ``log(x + 1e-16)``; its state info gain uses
+``log(x + exp(-16))`` and skips states below ``exp(-16)``. Mirroring those
+constants the values agree to 1e-10; with our own convention to 1e-4.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pymdp")
+from pymdp import control, maths, utils  # noqa: E402
+
+from aif_paths import paper_candidates, peg_path  # noqa: E402
+from agile_aif import efe  # noqa: E402
+from agile_aif.evaluator import AifEvaluator  # noqa: E402
+
+
+def pymdp_G(A: np.ndarray, qs_list: list[np.ndarray], C: np.ndarray) -> float:
+    """Our G (risk + ambiguity, summed over steps) computed by pymdp's functions."""
+    qo = control.get_expected_obs([utils.to_obj_array(s) for s in qs_list], utils.to_obj_array(A))
+    Cobj = utils.to_obj_array(C)
+    return -(control.calc_expected_utility(qo, Cobj) + control.calc_states_info_gain(utils.to_obj_array(A), [utils.to_obj_array(s) for s in qs_list]))
+
+
+def random_model(rng, n_obs, n_state):
+    A = rng.random((n_obs, n_state)) ** 3
+    A /= A.sum(axis=0)
+    s = rng.dirichlet(np.ones(n_state))
+    C = rng.normal(0, 2, n_obs)  # raw log-preferences
+    return A, s, C
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("shape", [(8, 10), (49, 100), (64, 100), (3, 3)])
+def test_random_step_mirroring_pymdp_constants(seed, shape):
+    rng = np.random.default_rng(seed)
+    A, s, C = random_model(rng, *shape)
+    ln_C = np.log(maths.softmax(C) + 1e-16)  # what pymdp does to C
+    G, _, _ = efe.efe(A, s, ln_C, eps=1e-16, eps_ambiguity=np.exp(-16))
+    np.testing.assert_allclose(G, pymdp_G(A, [s], C), rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_step_with_our_convention(seed):
+    rng = np.random.default_rng(seed)
+    A, s, C = random_model(rng, 64, 100)
+    G, _, _ = efe.efe(A, s, efe.log_softmax(C))  # ours: log-softmax, EPS everywhere
+    np.testing.assert_allclose(G, pymdp_G(A, [s], C), rtol=1e-4, atol=1e-4)
+
+
+def test_sparse_A_and_peaked_states():
+    """Zeros in A and s (the grid model is sparse): no NaN on either side, same value."""
+    A = np.kron(efe.overlap_matrix(10, 8), efe.overlap_matrix(10, 8))
+    s = np.zeros(100)
+    s[[44, 45, 54]] = [0.7, 0.2, 0.1]
+    C_raw = np.log((np.arange(64) == 3 * 8 + 3) + efe.EPS)  # pymdp's input: raw log-preferences
+    G, _, _ = efe.efe(A, s, efe.preference_log(3 * 8 + 3, 64))  # ours, own convention
+    assert np.isfinite(G)
+    np.testing.assert_allclose(G, pymdp_G(A, [s], C_raw), rtol=1e-6)
+    G_m, _, _ = efe.efe(A, s, efe.preference_log(3 * 8 + 3, 64), eps_ambiguity=np.exp(-16))
+    np.testing.assert_allclose(G_m, pymdp_G(A, [s], C_raw), rtol=1e-12)
+
+
+def _window_model(details, ev, r, p, w, n=10):
+    """The dense grid model of one window of one robot, rebuilt from the evaluator's own arrays."""
+    L = int(details.mask[w].sum())
+    belief = details.belief[r, p, w, : L + 1].reshape(L + 1, n * n)  # [i_v, i_u] -> i_v * n + i_u
+    return L, belief
+
+
+@pytest.mark.parametrize("robot", [0, 2])
+def test_real_window_rollout_and_G_against_pymdp(robot):
+    """A real window of a real path, exact mode with accumulating noise: pymdp rolls the same B forward."""
+    nominal = peg_path(0.3)
+    cands = paper_candidates(len(nominal))
+    ev = AifEvaluator(mode="exact", noise="accumulating")
+    d = ev.details(nominal, cands)
+    win = ev.windows(nominal.positions_m)
+    w = int(np.argmax(win.length))  # the longest window
+    L = int(win.length[w])
+    assert L >= 2
+    n, m = ev.state_cells, ev.obs_cells
+    dims = [(1, 2), (0, 2)]
+    dx_c = cands[robot].dx_m[0] / ev.cell_size_m
+    steps = np.flatnonzero(win.window_of == w)
+    for p in range(2):
+        du, dv = dims[p]
+        # B per step from the window's nominal cell shifts, one pymdp action per step
+        Bs = np.stack(
+            [
+                np.kron(
+                    efe.transition_matrices(np.array(win.cell_to[dv, t] - win.cell_from[dv, t]), np.array(dx_c), n),
+                    efe.transition_matrices(np.array(win.cell_to[du, t] - win.cell_from[du, t]), np.array(dx_c), n),
+                )
+                for t in steps
+            ],
+            axis=-1,
+        )  # (100, 100, L)
+        np.testing.assert_allclose(Bs.sum(axis=0), 1.0, rtol=1e-13)
+        s1 = d.belief[robot, p, w, 0].ravel()
+        qs_pi = control.get_expected_states(utils.to_obj_array(s1), utils.to_obj_array(Bs), np.arange(L)[:, None])
+        ours = d.belief[robot, p, w, 1 : L + 1].reshape(L, n * n)
+        np.testing.assert_allclose(np.stack([q[0] for q in qs_pi]), ours, atol=1e-13)
+
+        # G: the window's preferred observations as a time-varying raw C (n_obs, L), as a pymdp user writes it
+        A = np.kron(efe.overlap_matrix(n, m), efe.overlap_matrix(n, m))
+        C_raw = np.stack(
+            [np.log((np.arange(m * m) == win.obs_to[dv, t] * m + win.obs_to[du, t]) + efe.EPS) for t in steps], axis=1
+        )
+        G_pymdp = pymdp_G(A, [q[0] for q in qs_pi], C_raw)
+        G_ours = d.G[robot, p, w, :L].sum()
+        np.testing.assert_allclose(G_ours, G_pymdp, rtol=1e-6)  # our convention: ln(A + 1e-16), all states
+        # mirroring pymdp's constants (ln(A + e^-16), states below e^-16 skipped in the info gain): 1e-10
+        G_mirror = 0.0
+        for k in range(L):
+            sk = ours[k]
+            q = A @ sk
+            keep = sk > np.exp(-16)
+            h = -(A * np.log(A + np.exp(-16))).sum(axis=0)
+            q_keep = A[:, keep] @ sk[keep]
+            lnC = np.log(maths.softmax(C_raw[:, k]) + 1e-16)
+            G_mirror += q @ (np.log(q + 1e-16) - lnC) + h[keep] @ sk[keep] + (q_keep @ np.log(q_keep + 1e-16) - q @ np.log(q + 1e-16))
+        np.testing.assert_allclose(G_mirror, G_pymdp, rtol=1e-10)
+        # our engine equals our dense reference
+        G_dense = sum(efe.efe(A, ours[k], efe.preference_log_grid(win.obs_to[du, t], win.obs_to[dv, t], m))[0] for k, t in enumerate(steps))
+        np.testing.assert_allclose(G_ours, G_dense, rtol=1e-11)

@@ -1,0 +1,122 @@
+"""The threshold evaluator (paper §V): per-step limits on a scoring evaluator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import agile_aif
+import agile_baseline
+import agile_threshold
+from aif_paths import candidate, paper_candidates, peg_path
+from agile_aif.evaluator import AifEvaluator
+from agile_baseline.evaluator import BaselineEvaluator
+from agile_core.errors import AgileError, ConfigError
+from agile_core.plugins import PluginHost
+from agile_core.registry import Registry
+from agile_threshold.evaluator import ThresholdEvaluator
+
+
+def test_given_threshold_rejects_and_names_step_window_plane():
+    nominal = peg_path(1.0)
+    cands = paper_candidates(len(nominal))
+    aif = AifEvaluator()
+    d = aif.details(nominal, cands, beliefs=False)
+    worst = d.G.max(axis=(1, 2, 3))  # (3,) worst per-step G of each robot
+    thr = 0.5 * (worst[1] + worst[2])  # between UR5e and iiwa
+    scores = ThresholdEvaluator(threshold=thr, inner=aif).evaluate(nominal, cands)
+    assert [s.feasible for s in scores] == [True, True, False]
+    iiwa = scores[2]
+    assert iiwa.score is None and iiwa.probability is None
+    r = iiwa.reasons[-1]
+    first = iiwa.breakdown["first_violation"]
+    assert f"at step {first['step']} (window {first['window']}, plane {first['plane']}" in r
+    assert first["value"] > thr and iiwa.breakdown["inner_score"] == pytest.approx(d.G_total[2])
+    # the first violation is the first step (in time) whose G exceeds the threshold, in either plane
+    over = d.G[2] > thr  # (2, W, L)
+    w = first["window"]
+    assert over[:, w].any() and not over[:, :w].any()
+    # probabilities are renormalized over the robots that remain
+    np.testing.assert_allclose(scores[0].probability + scores[1].probability, 1.0)
+    assert scores[0].score == pytest.approx(d.G_total[0])
+
+
+def test_threshold_above_everyone_changes_nothing():
+    nominal = peg_path(1.0)
+    cands = paper_candidates(len(nominal))
+    plain = AifEvaluator().evaluate(nominal, cands)
+    thr = ThresholdEvaluator(threshold=1e6, inner=AifEvaluator()).evaluate(nominal, cands)
+    assert [s.score for s in thr] == [s.score for s in plain]
+    assert all(s.breakdown["steps_over"] == 0 for s in thr)
+
+
+def test_calibrated_from_a_displacement_limit():
+    nominal = peg_path(1.0)
+    cands = paper_candidates(len(nominal))  # Δx 0.075, 0.1, 0.1875 mm
+    for limit_mm, feasible in ((0.15, [True, True, False]), (0.09, [True, False, False]), (0.2, [True] * 3)):
+        ev = ThresholdEvaluator(dx_limit_m=limit_mm * 1e-3, inner=AifEvaluator())
+        assert [s.feasible for s in ev.evaluate(nominal, cands)] == feasible, limit_mm
+    thr = ThresholdEvaluator(dx_limit_m=0.15e-3, inner=AifEvaluator()).calibrated_threshold(nominal)
+    ref = AifEvaluator().details(nominal, [candidate("ref", 0.15e-3, len(nominal))], beliefs=False)
+    assert thr == pytest.approx(ref.G.max())
+
+
+def test_default_limit_is_the_task_clearance(monkeypatch):
+    """With no threshold given, the reference robot's Δx is the task's clearance (0.2 mm for the shipped tasks)."""
+    from dataclasses import replace
+
+    host = PluginHost(entry_points=False)
+    host.add(agile_aif, "aif")
+    tasks = pytest.importorskip("agile_tasks")
+    host.add(tasks, "tasks")
+    reg = Registry.build(host)
+    import agile_core.registry as registry_module
+
+    monkeypatch.setattr(registry_module, "_DEFAULT", reg)
+    task = reg.task("peg_in_hole")
+    nominal = replace(peg_path(1.0), task="peg_in_hole")
+    cands = paper_candidates(len(nominal))
+    ev = ThresholdEvaluator(inner=AifEvaluator())
+    assert ev.dx_limit_for(nominal) == pytest.approx(task.clearance_m)
+    scores = ev.evaluate(nominal, cands)
+    assert [s.feasible for s in scores] == [True, True, True]  # iiwa's 0.1875 mm < 0.2 mm
+    assert "task clearance" in scores[0].breakdown["threshold_source"]
+    wide = candidate("sloppy", 0.3e-3, len(nominal))
+    assert ev.evaluate(nominal, [*cands, wide])[3].feasible is False
+
+
+def test_wraps_the_baseline_in_mm():
+    nominal = peg_path(1.0)
+    scores = ThresholdEvaluator(threshold=0.12, inner=BaselineEvaluator()).evaluate(nominal, paper_candidates(len(nominal)))
+    assert [s.feasible for s in scores] == [True, True, False]
+    assert "displacement_mm 0.1875 exceeds the threshold 0.12 at step 0 (window 0, path)" in scores[2].reasons[-1]
+
+
+def test_through_the_registry_with_inner_options(monkeypatch):
+    host = PluginHost(entry_points=False)
+    for mod, name in ((agile_aif, "aif"), (agile_baseline, "baseline"), (agile_threshold, "threshold")):
+        host.add(mod, name)
+    reg = Registry.build(host)
+    import agile_core.registry as registry_module
+
+    monkeypatch.setattr(registry_module, "_DEFAULT", reg)
+    ev = reg.evaluator("threshold", threshold=50.0, inner="aif", mode="exact", obs_cells=7)
+    assert ev.inner.mode == "exact" and ev.inner.obs_cells == 7
+    nominal = peg_path(1.0)
+    assert len(ev.evaluate(nominal, paper_candidates(len(nominal)))) == 3
+
+
+def test_bad_options():
+    with pytest.raises(AgileError, match="task 'synthetic_peg' is not a registered task"):
+        nominal = peg_path(1.0)
+        ThresholdEvaluator(inner=AifEvaluator()).evaluate(nominal, paper_candidates(len(nominal)))
+    with pytest.raises(ConfigError, match="got both"):
+        ThresholdEvaluator(threshold=1.0, dx_limit_m=1e-4, inner=AifEvaluator())
+    with pytest.raises(ConfigError, match="positive"):
+        ThresholdEvaluator(threshold=-1.0, inner=AifEvaluator())
+    with pytest.raises(ConfigError, match="inner evaluator"):
+        ThresholdEvaluator(threshold=1.0, inner=AifEvaluator(), mode="exact")
+    with pytest.raises(ConfigError, match="cannot wrap itself"):
+        ThresholdEvaluator(threshold=1.0, inner="threshold")
+    with pytest.raises(ConfigError, match="no step_scores"):
+        ThresholdEvaluator(threshold=1.0, inner=object())
