@@ -17,13 +17,12 @@ from scipy.spatial.transform import Rotation
 
 from agile_core.assign import assign
 from agile_core.errors import AgileError, UsageError
-from agile_core.geometry import invert, parse_target_pose
 from agile_core.interfaces import Candidate, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
 from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport
+from agile_core.reach import reach_nominal, target_pose_matrix, task_spins
 from agile_core.robots import LoadedRobot, load_robots, select_robots
 
-DEFAULT_TARGET_POSE = "0,0,0.1"
 REALIZATIONS = ("static", "configuration")
 
 
@@ -42,20 +41,6 @@ class TaskRun:
     evaluator: Any
     report: AllocationReport
     extras: dict[str, Any] = field(default_factory=dict)
-
-
-def _target_pose_matrix(target_pose) -> np.ndarray:
-    if target_pose is None:
-        target_pose = DEFAULT_TARGET_POSE
-    if isinstance(target_pose, str):
-        try:
-            return parse_target_pose(target_pose)
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
-    T = np.asarray(target_pose, dtype=float)
-    if T.shape != (4, 4):
-        raise UsageError(f"target pose must be 'x,y,z[,yaw_deg]' or a (4, 4) matrix, got shape {T.shape}")
-    return T
 
 
 def _pose_summary(T: np.ndarray) -> list[float]:
@@ -114,19 +99,13 @@ class Cell:
         t0 = time.perf_counter()
         task = self.registry.task(task_name)
         ev = self.evaluator(evaluator, evaluator_options)
-        T_world_part = _target_pose_matrix(target_pose)
+        T_world_part = target_pose_matrix(target_pose)
         nominal_part = nominal if nominal is not None else task.nominal_path()
-        nominal_world = nominal_part.transformed(T_world_part)
-        T_world_object = nominal_world.poses()  # (n, 4, 4)
-        T_object_flange = task.T_object_grasp  # grasp frame == tool centre point
-        models, paths = [], []
-        for robot in self.robots:
-            model = self.model(robot)
-            T_flange_object = robot.spec.tool.matrix() @ invert(T_object_flange)
-            models.append(model)
-            paths.append(model.solve_path(T_world_object, T_flange_object))
-        direction_world = np.broadcast_to(T_world_part[:3, :3] @ task.insertion_axis, (len(nominal_world), 3))
-        dx = realize([r.spec for r in self.robots], paths, models, model=realization, direction_world=direction_world)
+        models = [self.model(r) for r in self.robots]
+        solved = reach_nominal(nominal_part, task.T_object_grasp, self.robots, T_world_part, self.registry,
+                               models=models, spin_free=task_spins(task))
+        nominal_world, paths = solved.nominal_world, solved.paths
+        dx = realize([r.spec for r in self.robots], paths, models, model=realization)
         candidates = [
             Candidate(spec=r.spec, path=p, dx_m=np.asarray(d, dtype=float), feasible=p.feasible, reasons=list(p.reasons))
             for r, p, d in zip(self.robots, paths, dx)

@@ -1,0 +1,157 @@
+"""Rerun recordings of allocations: geometry, paths, robots, beliefs, G, the choice.
+
+One timeline, ``step``: the tasks play one after the other (each task's
+entities are cleared when the next starts), so scrubbing shows the part, the
+insertion object on its nominal path, every robot following it, the AIF
+belief grids and G growing step by step. Open with ``rerun FILE.rrd``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from agile_core.geometry import quat_wxyz_from_matrix
+
+GAP_STEPS = 5  # empty steps between two tasks on the timeline
+COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
+
+
+def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    q = np.asarray(quat_wxyz, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def _log_geoms(rr, rec, entity: str, geoms: list[dict], color) -> None:
+    """Task primitives (MuJoCo size semantics) under ``entity``, in its body frame."""
+    for g in geoms:
+        path = f"{entity}/{g['name']}"
+        size = np.asarray(g["size_m"], dtype=float)
+        center = [g.get("pos_m", [0, 0, 0])]
+        quat = [_xyzw(g.get("quat_wxyz", [1, 0, 0, 0]))]
+        kind = g["type"]
+        if kind == "box":
+            rec.log(path, rr.Boxes3D(half_sizes=[size[:3]], centers=center, quaternions=quat, colors=[color],
+                                     fill_mode="solid"))
+        elif kind == "cylinder":
+            rec.log(path, rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], centers=center, quaternions=quat,
+                                         colors=[color], fill_mode="solid"))
+        elif kind == "capsule":
+            rec.log(path, rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=center,
+                                        quaternions=quat, colors=[color]))
+        elif kind == "sphere":
+            rec.log(path, rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], centers=center, colors=[color],
+                                          fill_mode="solid"))
+
+
+def _robot_visuals(model):
+    """(geometry names, mesh files, placements function) or None if the model has none."""
+    visuals = getattr(model, "visual_meshes", None)
+    return visuals() if callable(visuals) else None
+
+
+def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
+    """Write ``runs`` (``agile_core.allocate.TaskRun``) to ``path`` (.rrd), atomically."""
+    import rerun as rr
+
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    rec = rr.RecordingStream("agile", make_default=False, make_thread_default=False)
+    rec.save(str(tmp))
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+    # Robots are the cell's: log their meshes once, move them every step.
+    robots = {}
+    for run in runs:
+        for robot, model in zip(run.robots, run.models):
+            robots.setdefault(robot.spec.name, (robot, model))
+    mesh_sets = {}
+    for i, (name, (robot, model)) in enumerate(robots.items()):
+        vis = _robot_visuals(model) if meshes else None
+        if vis is not None:
+            mesh_sets[name] = vis
+            for geom_name, mesh_file in zip(vis.names, vis.mesh_paths):
+                rec.log(f"world/robots/{name}/links/{geom_name}", rr.Asset3D(path=mesh_file), static=True)
+        base = robot.spec.base.matrix()
+        rec.log(f"world/robots/{name}/base", rr.Transform3D(translation=base[:3, 3], mat3x3=base[:3, :3]),
+                static=True)
+
+    offset = 0
+    for run in runs:
+        task = run.report.task
+        n = len(run.nominal_world)
+        root = f"world/{task}"
+        rec.set_time("step", sequence=offset)
+        T = run.T_world_part
+        rec.log(f"{root}/part", rr.Transform3D(translation=T[:3, 3], quaternion=_xyzw(quat_wxyz_from_matrix(T))))
+        geoms = run.task.geoms()
+        _log_geoms(rr, rec, f"{root}/part", [g for g in geoms if g["body"] == "part"], (150, 150, 160))
+        _log_geoms(rr, rec, f"{root}/object/shape", [g for g in geoms if g["body"] == "object"], (230, 180, 40))
+        rec.log(f"{root}/nominal_path", rr.LineStrips3D([run.nominal_world.positions_m], colors=[(255, 255, 255)],
+                                                        radii=[0.0005]))
+        for i, (robot, rpath) in enumerate(zip(run.robots, run.paths)):
+            name = robot.spec.name
+            color = COLORS[i % len(COLORS)]
+            if rpath is not None:
+                rec.log(f"{root}/robots/{name}/tool_path",
+                        rr.LineStrips3D([rpath.T_world_object[:, :3, 3]], colors=[color], radii=[0.0004],
+                                        labels=[name]))
+        for k in range(n):
+            rec.set_time("step", sequence=offset + k)
+            rec.log(f"{root}/object", rr.Transform3D(translation=run.nominal_world.positions_m[k],
+                                                     quaternion=_xyzw(run.nominal_world.quats_wxyz[k])))
+            for robot, model, rpath in zip(run.robots, run.models, run.paths):
+                name = robot.spec.name
+                if rpath is None:
+                    continue
+                rec.log(f"{root}/robots/{name}/tcp", rr.Points3D([rpath.T_world_object[k, :3, 3]], radii=[0.002]))
+                for j, joint in enumerate(getattr(model, "joint_names", [])):
+                    rec.log(f"joints/{task}/{name}/{joint}", rr.Scalars(float(rpath.q[k, j])))
+                if name in mesh_sets:
+                    placements = mesh_sets[name].placements(rpath.q[k])  # (n_geoms, 4, 4) world
+                    for geom_name, P in zip(mesh_sets[name].names, placements):
+                        rec.log(f"world/robots/{name}/links/{geom_name}",
+                                rr.Transform3D(translation=P[:3, 3], mat3x3=P[:3, :3]))
+        _log_evaluation(rr, rec, run, offset)
+        rec.set_time("step", sequence=offset + n - 1)
+        rec.log("log", rr.TextLog(_choice_text(run.report), level="INFO"))
+        rec.set_time("step", sequence=offset + n + GAP_STEPS - 1)
+        rec.log(root, rr.Clear(recursive=True))
+        offset += n + GAP_STEPS
+    rec.flush()
+    rec.disconnect()
+    tmp.replace(path)
+
+
+def _choice_text(report) -> str:
+    parts = []
+    for r in report.robots:
+        if r.feasible:
+            parts.append(f"{r.name}: G={r.score:.4g} σ(−G)={r.probability:.3f} Δx={r.dx_mm:.4f} mm")
+        else:
+            parts.append(f"{r.name}: infeasible ({'; '.join(r.reasons)})")
+    head = f"{report.task}: chosen {report.chosen}" if report.chosen else f"{report.task}: no robot can do this task"
+    return head + " — " + ", ".join(parts)
+
+
+def _log_evaluation(rr, rec, run, offset: int) -> None:
+    """G per robot over the path and, for the AIF, the belief grids per plane."""
+    from agile_core.plotting import step_beliefs, step_scores
+
+    task = run.report.task
+    for robot, g in step_scores(run).items():  # (n_planes, n_steps - 1)
+        cumulative = np.cumsum(g.sum(axis=0))
+        for k in range(g.shape[1]):
+            rec.set_time("step", sequence=offset + k + 1)
+            rec.log(f"G/{task}/{robot}", rr.Scalars(float(cumulative[k])))
+            for p in range(g.shape[0]):
+                rec.log(f"G/{task}/{robot}/plane{p}", rr.Scalars(float(g[p, k])))
+    for robot, grids in step_beliefs(run).items():  # (n_planes, n_steps - 1, N, N)
+        for k in range(grids.shape[1]):
+            rec.set_time("step", sequence=offset + k + 1)
+            for p in range(grids.shape[0]):
+                img = grids[p, k][::-1]  # row 0 at the top in an image, v up in the plane
+                img = (255 * img / max(float(img.max()), 1e-300)).astype(np.uint8)
+                rec.log(f"aif/{task}/{robot}/plane{p}/belief", rr.Image(img))
