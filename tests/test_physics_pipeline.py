@@ -106,14 +106,45 @@ def test_cli_simulate_unknown_robot_is_one_line_error(cli):
     assert "unknown robot 'ur6'" in res.output and "panda" in res.output
 
 
-def test_cli_simulate_json(cli):
+def _nominal_file(tmp_path):
     task = default_registry().task("peg_in_hole")
-    if not task.nominal_file.exists():
-        pytest.skip("peg_in_hole has no trained nominal path yet (tasks/peg_in_hole/nominal.npz)")
-    res = cli("simulate", "peg_in_hole", "--robot", "ur5e", "--runs", "1", "--json")
+    path = tmp_path / "nominal.npz"
+    _short_nominal(task).save(path)
+    return str(path)
+
+
+def test_cli_simulate_json(cli, tmp_path):
+    res = cli("simulate", "peg_in_hole", "--robot", "ur5e", "--runs", "1", "--json", "--nominal", _nominal_file(tmp_path))
     assert res.exit_code == 0, res.output
     d = json.loads(res.output)
     for key in ("task", "robot", "runs", "success_rate", "peak_contact_force_n", "mean_contact_force_n",
                 "rms_deviation_mm"):
         assert key in d
     assert d["task"] == "peg_in_hole" and d["robot"] == "ur5e" and d["runs"] == 1
+
+
+def test_cli_simulate_infeasible_robot_is_reported(cli, tmp_path):
+    res = cli("simulate", "peg_in_hole", "--robot", "panda", "--nominal", _nominal_file(tmp_path),
+              "--target-pose", "3,0,0.1")
+    assert res.exit_code == 0, res.output
+    assert "infeasible" in res.output and "not simulated" in res.output
+
+
+def test_cli_validate_json_side_by_side(cli, tmp_path):
+    res = cli("validate", "peg_in_hole", "--robots", "panda,ur5e", "--runs", "1", "--json",
+              "--nominal", _nominal_file(tmp_path))
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.output)
+    assert [r["robot"] for r in d["robots"]] == ["panda", "ur5e"]
+    assert d["verdict"] in ("agrees", "disagrees", "inconclusive")
+    assert isinstance(d["agrees"], bool)
+    for r in d["robots"]:
+        assert r["feasible"] and r["score"] is not None and r["hold_contact_force_n"] is not None
+        assert {r["rank_evaluator"], r["rank_physics"]} <= {1, 2}
+    assert d["chosen"] in ("panda", "ur5e") and d["physics_best"] in ("panda", "ur5e")
+
+
+def test_cli_nominal_must_exist(cli):
+    res = cli("simulate", "peg_in_hole", "--robot", "ur5e", "--nominal", "/nonexistent/nominal.npz")
+    assert res.exit_code == 2
+    assert "no such file" in res.output

@@ -10,7 +10,7 @@ import typer
 from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table, robots_dirs
 
 
-def _fmt(v, spec: str = ".3g") -> str:
+def _fmt(v, spec: str = ".4g") -> str:
     if v is None:
         return "-"
     if isinstance(v, bool):
@@ -31,6 +31,24 @@ LocOpt = typer.Option(0.3, "--localization-mm", help="σ per axis of the part lo
 FricOpt = typer.Option("robosuite", "--joint-friction", help="robosuite (keep its joint friction loss) | none")
 RepOpt = typer.Option(1.0, "--repeatability-scale", help="multiply every robot's YAML repeatability (0 = perfect)")
 TargetOpt = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg] (default 0,0,0.1)")
+NominalOpt = typer.Option(None, "--nominal", help="a nominal path .npz (part frame) instead of the task's trained one")
+
+
+def _load_nominal(path: Optional[Path]):
+    if path is None:
+        return None
+    from agile_core.errors import UsageError
+    from agile_core.interfaces import NominalPath
+
+    if not path.is_file():
+        raise UsageError(f"--nominal '{path}': no such file; pass a .npz written by NominalPath.save")
+    try:
+        nominal = NominalPath.load(path)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is the user's to fix
+        raise UsageError(f"--nominal '{path}': not a nominal path file ({type(exc).__name__}: {exc})") from None
+    if nominal.frame != "part":
+        raise UsageError(f"--nominal '{path}': path is in frame '{nominal.frame}', expected 'part'")
+    return nominal
 
 
 def register(app: typer.Typer) -> None:
@@ -44,20 +62,22 @@ def register(app: typer.Typer) -> None:
         localization_mm: float = LocOpt,
         joint_friction: str = FricOpt,
         repeatability_scale: float = RepOpt,
+        nominal: Optional[Path] = NominalOpt,
         robots_dir: Optional[list[Path]] = RobotsDirOpt,
         json_out: bool = JsonOpt,
         per_run: bool = typer.Option(False, "--per-run", help="with --json: include every run's measurements"),
     ):
         """Execute TASK with one robot in MuJoCo under impedance control; report contact forces (medians)."""
-        from agile_core.allocate import Cell, _target_pose_matrix
+        from agile_core.allocate import Cell
+        from agile_core.reach import target_pose_matrix
         from agile_physics.simulate import simulate_robot
 
         options = _options(localization_mm, joint_friction, repeatability_scale)
         cell = Cell(robots=robot, robots_dir=robots_dirs(robots_dir))
         loaded = cell.robots[0]
         task_obj = cell.registry.task(task)
-        sim = simulate_robot(task_obj, loaded.spec, cell.model(loaded), _target_pose_matrix(target_pose),
-                             runs=runs, seed=seed, options=options)
+        sim = simulate_robot(task_obj, loaded.spec, cell.model(loaded), target_pose_matrix(target_pose),
+                             runs=runs, seed=seed, options=options, nominal=_load_nominal(nominal))
         s = sim.summary()
         if per_run:
             s["per_run"] = [r.as_dict() for r in sim.runs]
@@ -84,6 +104,7 @@ def register(app: typer.Typer) -> None:
         localization_mm: float = LocOpt,
         joint_friction: str = FricOpt,
         repeatability_scale: float = RepOpt,
+        nominal: Optional[Path] = NominalOpt,
         robots_dir: Optional[list[Path]] = RobotsDirOpt,
         json_out: bool = JsonOpt,
     ):
@@ -93,7 +114,8 @@ def register(app: typer.Typer) -> None:
 
         options = _options(localization_mm, joint_friction, repeatability_scale)
         cell = Cell(robots=robots, robots_dir=robots_dirs(robots_dir))
-        v = validate(cell, task, evaluator=evaluator, target_pose=target_pose, runs=runs, seed=seed, options=options)
+        v = validate(cell, task, evaluator=evaluator, target_pose=target_pose, runs=runs, seed=seed, options=options,
+                     nominal=_load_nominal(nominal))
         d = v.as_dict()
         if json_out:
             echo_json(d)

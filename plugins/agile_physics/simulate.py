@@ -123,7 +123,10 @@ def simulate_robot(
     T_nom = nominal_world.poses()  # (n, 4, 4) planned object poses for the measured part
     T_flange_object = spec.tool.matrix() @ invert(task.T_object_grasp)
     if robot_path is None:
-        robot_path = robot_model.solve_path(T_nom, T_flange_object)
+        # A threaded task is driven by a spinning tool (the arm follows position and axis only).
+        spin = getattr(task, "thread_pitch_m", None) is not None
+        robot_path = (robot_model.solve_path(T_nom, T_flange_object, spin_free=True) if spin
+                      else robot_model.solve_path(T_nom, T_flange_object))
     sim = RobotSimulation(task.name, spec.name, spec.stiffness_n_per_m, spec.repeatability_mm, robot_path.feasible,
                           list(robot_path.reasons))
     if not robot_path.feasible:
@@ -157,7 +160,8 @@ def simulate_robot(
         T_true = T_world_part @ err.T_measured_true
         m.body_pos[scene.part_body_id] = T_true[:3, 3]
         m.body_quat[scene.part_body_id] = quat_wxyz_from_matrix(T_true)
-        T_cmd = T_nom.copy()
+        # Command what the arm realizes (for screwing: without the tool's spin), plus its repeatability offset.
+        T_cmd = np.array(robot_path.T_world_object, dtype=float)
         T_cmd[:, :3, 3] += err.robot_offset_world_m
         res = execute(scene, gains, T_cmd, times, robot_path.q[0], robot_path.q, T_nom, T_true @ T_part_assembled,
                       tol_mm * 1e-3, seed=run_seed)

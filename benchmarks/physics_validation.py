@@ -1,0 +1,101 @@
+"""Regenerate the validation tables of docs/physics.md: evaluator ranking vs physics, per task.
+
+For every shipped task: the paper's three robots (robots/*.yaml) and the same
+three plus the six variants in docs/physics_variants/ (9 robots), each under
+the default error model and, as a control, with the part localization error
+switched off. Uses the task's trained nominal path when it exists, else a
+scripted one (printed as such): straight down onto the assembled pose
+(peg, screw) or down beside the lip and across under it (connector).
+
+Run: .venv/bin/python benchmarks/physics_validation.py [--runs 8] [--tasks a,b] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "plugins"))
+
+from agile_core.allocate import Cell  # noqa: E402
+from agile_core.interfaces import NominalPath  # noqa: E402
+from agile_physics.simulate import PhysicsOptions  # noqa: E402
+from agile_physics.validate import RANK_METRIC, validate  # noqa: E402
+
+VARIANTS = ROOT / "docs" / "physics_variants"
+PAPER = ["panda", "ur5e", "iiwa"]
+
+
+def scripted_nominal(task) -> NominalPath:
+    """A hand-written path start -> assembled in the part frame (used only when no policy is trained)."""
+    end = task.assembled_pos_m
+    start = np.array([-0.02, 0.01, 0.03])  # approach from the side, as a cell program would: not a degenerate line
+    if task.kind == "connector_insertion":
+        play = task.spec.geometry.release_play_mm * 1e-3
+        pts = [start, np.array([-play, 0, 0.005]), np.array([-play, 0, end[2]]), end]
+        counts = [25, 30, 12]
+    else:
+        pts = [start, np.array([0, 0, 0.005]), end]
+        counts = [25, 30]
+    seg = [np.linspace(a, b, c, endpoint=False) for a, b, c in zip(pts[:-1], pts[1:], counts)]
+    pos = np.vstack([*seg, end[None]])
+    n = len(pos)
+    return NominalPath(task.name, "scripted", np.arange(n) * 0.1, pos, np.tile([1.0, 0, 0, 0], (n, 1)))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tasks", default="peg_in_hole,screwing,connector_insertion")
+    ap.add_argument("--evaluator", default="aif")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    out = []
+    for task_name in args.tasks.split(","):
+        for robots, label in ((",".join(PAPER), "paper robots"), (None, "paper robots + 6 variants")):
+            cell = Cell(robots=robots, robots_dir=[VARIANTS] if robots is None else [])
+            task = cell.registry.task(task_name)
+            try:
+                task.nominal_path()
+                nominal, source = None, "trained"
+            except Exception:  # noqa: BLE001
+                nominal, source = scripted_nominal(task), "scripted"
+            for loc, fric in ((0.3, "robosuite"), (0.0, "robosuite"), (0.3, "none")):
+                t0 = time.perf_counter()
+                v = validate(cell, task_name, evaluator=args.evaluator, runs=args.runs, seed=args.seed,
+                             options=PhysicsOptions(localization_mm=loc, joint_friction=fric), nominal=nominal)
+                d = v.as_dict()
+                d.update(label=label, nominal=source, localization_mm=loc, joint_friction=fric,
+                         elapsed_s=time.perf_counter() - t0)
+                out.append(d)
+                print(f"\n### {task_name} — {label}, localization σ {loc} mm, joint friction {fric}, "
+                      f"{source} nominal, {args.runs} runs ({d['elapsed_s']:.0f} s)\n")
+                print(f"| robot | k N/m | ±mm | G ({args.evaluator}) | rank | hold N | rank | peak N | mean N | "
+                      "success | touched |")
+                print("|---|---|---|---|---|---|---|---|---|---|---|")
+                for r in d["robots"]:
+                    f = lambda x, s=".3g": "-" if x is None else format(x, s)  # noqa: E731
+                    print(f"| {r['robot']} | {r['stiffness_n_per_m']:g} | {r['repeatability_mm']:g} | "
+                          f"{f(r['score'], '.5g')} | {f(r['rank_evaluator'], 'd')} | {f(r[RANK_METRIC])} | "
+                          f"{f(r['rank_physics'], 'd')} | {f(r['peak_contact_force_n'])} | "
+                          f"{f(r['mean_contact_force_n'])} | {f(r['success_rate'], '.2f')} | "
+                          f"{r['touched_runs']}/{r['runs']} |")
+                tau = "-" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
+                by = ", ".join(f"{k}: {'-' if t is None else format(t, '+.2f')}" for k, t in d["kendall_tau_by"].items())
+                print(f"\nchosen **{d['chosen']}**, physics best **{d['physics_best']}**, Kendall τ {tau} "
+                      f"(by {by}); verdict **{d['verdict']}** {d['note']}")
+                sys.stdout.flush()
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2, default=str))
+
+
+if __name__ == "__main__":
+    main()
