@@ -24,7 +24,7 @@ DEFAULTS: dict[str, Any] = {
     "noise": "constant",
     "state_cells": 10,
     "obs_cells": 8,
-    "cell_size_m": 1e-4,
+    "cell_size_m": 1.6e-4,  # observation cells (8 per 10 state cells) of 0.2 mm = the tasks' diametral clearance
 }
 
 
