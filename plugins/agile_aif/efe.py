@@ -178,14 +178,33 @@ class TransitionTable:
         sigma = np.maximum(np.asarray(sigma_cells, dtype=float).ravel(), SIGMA_FLOOR_CELLS)
         self.n = n
         self.values, self.group = np.unique(sigma, return_inverse=True)
-        # Shifted source positions x span [-(n-1), 2n-2] (index x + n - 1); interior edges j = 1..n-1.
-        x = np.arange(-(n - 1), 2 * n - 1)
-        j = np.arange(1, n)
-        self.cdfT = ndtr((j[:, None] - x[None, :] - 0.5)[None] / self.values[:, None, None])  # (G, n-1, 3n-2)
-        # For a fixed source i: mass below every shifted edge e = j - k in [2-n, 2n-2].
-        e = np.arange(2 - n, 2 * n - 1)
-        i = np.arange(n)
-        self.edgeT = ndtr((e[:, None] - i[None, :] - 0.5)[None] / self.values[:, None, None])  # (G, 3n-3, n)
+        self._cdfT = self._edgeT = None
+
+    @property
+    def cdfT(self) -> np.ndarray:
+        """(G, n-1, 3n-2): mass below interior edge j of a unit source at shifted position x."""
+        if self._cdfT is None:
+            n = self.n
+            x = np.arange(-(n - 1), 2 * n - 1)  # shifted source positions, index x + n - 1
+            j = np.arange(1, n)
+            self._cdfT = ndtr((j[:, None] - x[None, :] - 0.5)[None] / self.values[:, None, None])
+        return self._cdfT
+
+    @property
+    def edgeT(self) -> np.ndarray:
+        """(G, 3n-3, n): mass below every shifted edge e = j - k in [2-n, 2n-2] of a unit source at cell i."""
+        if self._edgeT is None:
+            n = self.n
+            e = np.arange(2 - n, 2 * n - 1)
+            i = np.arange(n)
+            self._edgeT = ndtr((e[:, None] - i[None, :] - 0.5)[None] / self.values[:, None, None])
+        return self._edgeT
+
+    def column(self, cell: np.ndarray, group: np.ndarray) -> np.ndarray:
+        """Column ``cell`` of the unshifted ``B`` (a Gaussian round that cell): (P,), (P,) -> (n, P)."""
+        n = self.n
+        F = self.edgeT[group[None, :], (np.arange(1, n) + (n - 2))[:, None], cell[None, :]]  # (n-1, P)
+        return cells_from_cdf(F, 1.0)
 
     def _grouped(self, tab: np.ndarray, v: np.ndarray, group: np.ndarray, out: np.ndarray) -> None:
         """out[:, p] = tab[group[p]] @ v[:, p] for (G, a, b) tab, (b, P) v, (a, P) out."""
@@ -280,8 +299,7 @@ def rollout(
     group_start = table.group[: Q * W]
     group_step = table.group[Q * W :]
 
-    onehot = (np.arange(n)[:, None] == start_cell.reshape(1, -1)).astype(float)  # (n, Q*W)
-    D = table.apply(onehot, np.zeros(Q * W, dtype=int), group_start)
+    D = table.column(start_cell.ravel(), group_start)  # (n, Q*W)
     s1 = normalize(squash(D * A[start_obs.ravel()].T), axis=0)  # eq. 7 (o_1 one-hot: Aᵀo = row of A)
 
     if noise == "constant":
@@ -290,7 +308,8 @@ def rollout(
         gs = group_step.reshape(Q, T)
         if np.all(gs == gs[:, :1]):
             H = table.edge_cdf(s1, np.repeat(gs[:, 0], W))  # (3n-3, Q*W)
-            F = H[np.arange(1, n)[:, None] - total[None, :] + (n - 2), col[None, :]]  # (n-1, Q*T)
+            flat = (np.arange(1, n)[:, None] - total[None, :] + (n - 2)) * (Q * W) + col[None, :]
+            F = np.take(H, flat)  # (n-1, Q*T): row j - k of each step's window-start column
             pred = cells_from_cdf(F, 1.0)
         else:  # Δx varies along the path (configuration model): one apply per step
             pred = table.apply(s1[:, col], total, group_step)
@@ -319,8 +338,8 @@ def step_efe(states: np.ndarray, A: np.ndarray, obs_nominal: np.ndarray):
     n = states.shape[0]
     batch = states.shape[1:]
     S = states.reshape(n, -1)
-    q = A @ S  # (n_obs, P)
-    neg_entropy = (q * safe_log(q)).sum(axis=0)
+    q = A @ S  # (n_obs, P), >= 0 since A and S are
+    neg_entropy = (q * np.log(q + EPS)).sum(axis=0)
     q_hit = q[np.asarray(obs_nominal).ravel(), np.arange(S.shape[1])]
     amb = ambiguity_vector(A) @ S
     return neg_entropy.reshape(batch), q_hit.reshape(batch), amb.reshape(batch)
