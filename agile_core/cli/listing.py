@@ -77,7 +77,7 @@ def register(app: typer.Typer) -> None:
             [[r["name"], r["model"], f"{r['stiffness_n_per_m']:g}", f"{r['repeatability_mm']:g}", r["source"]] for r in rows],
         )
 
-    schemas = {"robot": "agile_core.spec:RobotSpec"}
+    schemas = {"robot": "agile_core.spec:RobotSpec", "task": "agile_core.task_spec:TaskSpec"}
 
     @app.command("schema")
     def schema(kind: str = typer.Argument(..., help=f"one of: {', '.join(schemas)}")) -> None:

@@ -1,0 +1,78 @@
+"""Batched MuJoCo collision checks: many object poses against the part in one call.
+
+One MjModel holds ``n`` copies of (part, free object) on a grid 1 m apart;
+writing all object poses into ``qpos`` and running ``mj_kinematics`` +
+``mj_collision`` once checks every copy in C, so the per-pose Python overhead
+is paid once per batch instead of once per pose. MuJoCo decides penetration;
+we only read the signed contact distances back per copy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import mujoco
+
+from agile_core.learning.scene import copy_offsets_m, scene_xml
+
+
+# Compiling the copies costs about quadratic time in their number, so one
+# model holds at most this many and larger batches are checked in chunks.
+MAX_COPIES = 256
+_MODELS: dict[tuple[str, int], mujoco.MjModel] = {}
+
+
+def _model(name: str, geoms: list[dict], n: int) -> mujoco.MjModel:
+    xml = scene_xml(name, geoms, n_copies=n)
+    key = (xml, n)
+    if key not in _MODELS:  # compiled models are reused by every env/evaluation of the task
+        _MODELS[key] = mujoco.MjModel.from_xml_string(xml)
+    return _MODELS[key]
+
+
+class BatchCollider:
+    """Signed penetration depth of ``n`` object poses in the part frame."""
+
+    def __init__(self, geoms: list[dict], n: int, name: str = "task"):
+        self.n = n
+        self.chunk = min(n, MAX_COPIES)
+        self.model = _model(name, geoms, self.chunk)
+        self.data = mujoco.MjData(self.model)
+        self.offsets_m = copy_offsets_m(self.chunk)  # (chunk, 3)
+        # Free joints are numbered by copy, 7 qpos each (pos, quat wxyz).
+        self._qpos = self.data.qpos.reshape(self.chunk, 7)
+        body_copy = np.full(self.model.nbody, -1)
+        for i in range(self.chunk):
+            s = "" if self.chunk == 1 else f"_{i}"
+            body_copy[self.model.body(f"object{s}").id] = i
+        self._geom_copy = body_copy[self.model.geom_bodyid]  # (ngeom,) copy of an object geom, else -1
+
+    def min_distance_m(self, pos_m: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
+        """(n,) smallest signed contact distance per pose (0 if not touching, < 0 penetrating).
+
+        ``pos_m`` (n, 3) is the object-frame origin (tip) in the part frame,
+        ``quat_wxyz`` (n, 4) its orientation.
+        """
+        pos_m, quat_wxyz = np.asarray(pos_m, dtype=float), np.asarray(quat_wxyz, dtype=float)
+        out = np.zeros(len(pos_m))
+        for start in range(0, len(pos_m), self.chunk):
+            stop = min(start + self.chunk, len(pos_m))
+            out[start:stop] = self._check(pos_m[start:stop], quat_wxyz[start:stop])
+        return out
+
+    def _check(self, pos_m: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
+        k = len(pos_m)
+        self._qpos[:k, :3] = pos_m + self.offsets_m[:k]
+        self._qpos[:k, 3:] = quat_wxyz
+        # Unused copies (last chunk) park at their assembled-free origin, far above nothing.
+        self._qpos[k:, :3] = self.offsets_m[k:] + [0.0, 0.0, 0.5]
+        self._qpos[k:, 3:] = [1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_collision(self.model, self.data)
+        out = np.zeros(self.chunk)
+        ncon = self.data.ncon
+        if ncon:
+            c = self.data.contact
+            geom = c.geom[:ncon]  # (ncon, 2)
+            copy = np.maximum(self._geom_copy[geom[:, 0]], self._geom_copy[geom[:, 1]])
+            np.minimum.at(out, copy, c.dist[:ncon])
+        return out[:k]

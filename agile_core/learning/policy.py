@@ -1,0 +1,115 @@
+"""The policy network, its file format and the deterministic action.
+
+A policy file is ``torch.save`` of a plain dict (task name, sizes, the actor
+``state_dict``) so it loads with ``weights_only=True``: no pickled code runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from agile_core.errors import ConfigError
+
+FORMAT = "agile-policy-1"
+
+
+def mlp(n_in: int, hidden: list[int], n_out: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for h in hidden:
+        layers += [nn.Linear(n_in, h), nn.Tanh()]
+        n_in = h
+    layers.append(nn.Linear(n_in, n_out))
+    return nn.Sequential(*layers)
+
+
+class GaussianPolicyNet(nn.Module):
+    """observation (..., obs_dim) -> (loc, scale) (..., act_dim) of the pre-tanh Gaussian.
+
+    The scale depends on the state: the policy can explore widely in free
+    space and stay precise inside a 0.1 mm fit. ``scale = softplus(raw + b)``
+    with ``b`` chosen so that an untrained net has ``scale = init_std``.
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: list[int], init_std: float = 0.5):
+        super().__init__()
+        self.obs_dim, self.act_dim, self.hidden, self.init_std = obs_dim, act_dim, list(hidden), float(init_std)
+        self.body = mlp(obs_dim, hidden, 2 * act_dim)
+        self.register_buffer("scale_bias", torch.tensor(float(torch.log(torch.expm1(torch.tensor(init_std))))))
+        # Small last layer: the first actions are near zero, i.e. careful jogs.
+        with torch.no_grad():
+            self.body[-1].weight.mul_(0.01)
+            self.body[-1].bias.zero_()
+
+    def forward(self, observation: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        loc, raw = self.body(observation).chunk(2, dim=-1)
+        return loc, torch.nn.functional.softplus(raw + self.scale_bias).clamp_min(1e-4)
+
+    @torch.no_grad()
+    def act(self, observation: torch.Tensor) -> torch.Tensor:
+        """Deterministic action tanh(loc) in [-1, 1]."""
+        return torch.tanh(self.body(observation)[..., : self.act_dim])
+
+
+def policy_payload(task: str, net: GaussianPolicyNet, frames: int) -> dict:
+    return {
+        "format": FORMAT,
+        "task": task,
+        "obs_dim": net.obs_dim,
+        "act_dim": net.act_dim,
+        "hidden": list(net.hidden),
+        "init_std": net.init_std,
+        "frames": int(frames),
+        "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()},
+    }
+
+
+def atomic_torch_save(obj, path: Path) -> None:
+    """Write ``obj`` to ``path`` via a temp file + rename, so a crash never leaves half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def save_policy(path: Path, task: str, net: GaussianPolicyNet, frames: int) -> None:
+    atomic_torch_save(policy_payload(task, net, frames), path)
+
+
+def load_torch_file(path: Path, what: str) -> dict:
+    """``torch.load(weights_only=True)`` with one-line errors naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such {what} file")
+    try:
+        obj = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - corrupt, truncated or not a torch file
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(f"{path}: corrupt or unreadable {what} ({first[:160]})") from None
+    if not isinstance(obj, dict) or obj.get("format") != FORMAT:
+        raise ConfigError(f"{path}: not an agile {what} (missing format '{FORMAT}')")
+    return obj
+
+
+def load_policy(path: Path, task: str) -> GaussianPolicyNet:
+    """The policy network stored in ``path``; it must have been trained for ``task``."""
+    obj = load_torch_file(path, "policy")
+    if obj.get("task") != task:
+        raise ConfigError(f"{path}: policy was trained for task '{obj.get('task')}', not '{task}'")
+    net = GaussianPolicyNet(int(obj["obs_dim"]), int(obj["act_dim"]), [int(h) for h in obj["hidden"]],
+                            float(obj.get("init_std", 0.5)))
+    try:
+        net.load_state_dict(obj["state_dict"])
+    except (RuntimeError, KeyError) as exc:
+        raise ConfigError(f"{path}: policy weights do not fit the network ({str(exc).splitlines()[0][:160]})") from None
+    net.eval()
+    return net
+
+
+def file_sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()

@@ -1,0 +1,58 @@
+"""MJCF text for a task's geoms: one scene, or many copies for batched collision checks (pure)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Copies of the scene sit on a grid this far apart, so the broad phase never
+# pairs one copy's object with another copy's part.
+COPY_SPACING_M = 1.0
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{float(v):.9g}" for v in values)
+
+
+def _geom_xml(g: dict, suffix: str, rgba: str) -> str:
+    return (
+        f'<geom name="{g["name"]}{suffix}" type="{g["type"]}" size="{_fmt(g["size_m"])}" '
+        f'pos="{_fmt(g["pos_m"])}" quat="{_fmt(g["quat_wxyz"])}" rgba="{rgba}"/>'
+    )
+
+
+def copy_offsets_m(n_copies: int) -> np.ndarray:
+    """(n_copies, 3) world offsets of the copies (a square grid in the xy plane)."""
+    side = int(np.ceil(np.sqrt(n_copies)))
+    i = np.arange(n_copies)
+    return np.stack([(i % side) * COPY_SPACING_M, (i // side) * COPY_SPACING_M, np.zeros(n_copies)], axis=1)
+
+
+def scene_xml(name: str, geoms: list[dict], object_pos_m=(0.0, 0.0, 0.0), n_copies: int = 1) -> str:
+    """MuJoCo scene: the part fixed at the origin (copy i at ``copy_offsets_m``) and a free object.
+
+    Bodies are ``part_{i}`` (static) and ``object_{i}`` (free joint ``object_{i}_free``);
+    with ``n_copies == 1`` the suffix is empty (``part``, ``object``).
+    """
+    part = [g for g in geoms if g["body"] == "part"]
+    obj = [g for g in geoms if g["body"] == "object"]
+    offsets = copy_offsets_m(n_copies)
+    bodies = []
+    for i in range(n_copies):
+        s = "" if n_copies == 1 else f"_{i}"
+        o = offsets[i]
+        part_xml = "".join(_geom_xml(g, s, "0.6 0.6 0.65 1") for g in part)
+        obj_xml = "".join(_geom_xml(g, s, "0.9 0.5 0.1 1") for g in obj)
+        bodies.append(
+            f'<body name="part{s}" pos="{_fmt(o)}">{part_xml}</body>'
+            f'<body name="object{s}" pos="{_fmt(o + np.asarray(object_pos_m))}">'
+            f'<freejoint name="object{s}_free"/>{obj_xml}</body>'
+        )
+    # Memory grows with the number of copies: each may hold a few dozen contacts.
+    memory_mb = max(8, n_copies // 8)
+    return (
+        f'<mujoco model="{name}"><compiler angle="radian"/>'
+        f'<size memory="{memory_mb}M"/>'
+        '<option gravity="0 0 0" timestep="0.002"/>'
+        '<default><geom margin="0" gap="0" condim="1" density="7800"/></default>'
+        f'<worldbody>{"".join(bodies)}</worldbody></mujoco>'
+    )

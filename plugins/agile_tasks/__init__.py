@@ -1,0 +1,38 @@
+"""Task plugin: peg_in_hole, screwing and connector_insertion from the folders under tasks/.
+
+Every folder ``tasks/<name>/`` with a ``task.yaml`` becomes a task named after
+the folder (``AGILE_TASKS_PATH``, os.pathsep-separated, adds more folders of
+task folders). The YAML is only read when the task is used, so one broken
+file cannot hide the other tasks.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from agile_core.hookspecs import hookimpl
+from agile_core.locations import PROJECT_ROOT
+
+TASKS_ENV = "AGILE_TASKS_PATH"
+
+
+def task_dirs() -> list[Path]:
+    roots = [PROJECT_ROOT / "tasks"] + [Path(p) for p in os.environ.get(TASKS_ENV, "").split(os.pathsep) if p]
+    out = []
+    for root in roots:
+        if root.is_dir():
+            out += sorted(d for d in root.iterdir() if (d / "task.yaml").is_file())
+    return out
+
+
+@hookimpl
+def agile_register_tasks(register):
+    from agile_tasks.task import AssemblyTask
+
+    seen = set()
+    for d in task_dirs():
+        if d.name in seen:  # the first folder wins, like PATH
+            continue
+        seen.add(d.name)
+        register(AssemblyTask(d))

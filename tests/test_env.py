@@ -1,0 +1,108 @@
+"""Kinematic env semantics: blocked moves, rewards, termination, goal sampling, thread, TorchRL specs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.envs.utils import check_env_specs
+
+from agile_core.learning.env import AssemblyEnv
+from agile_core.learning.kinematic import R_COLLISION, R_GOAL, KinematicBatch, goal_cloud_box_m
+from agile_tasks.task import AssemblyTask
+
+PROJECT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def peg():
+    return AssemblyTask(PROJECT / "tasks" / "peg_in_hole")
+
+
+@pytest.fixture(scope="module")
+def screw():
+    return AssemblyTask(PROJECT / "tasks" / "screwing")
+
+
+def full(u: float, b: float) -> float:
+    """Policy output that commands the fraction ``u`` of the step bound past a dead band ``b``."""
+    return np.sign(u) * (b + abs(u) * (1 - b))
+
+
+def test_reset_starts_assembled_and_goals_fill_the_cloud(peg):
+    w = KinematicBatch(peg, 2000, seed=1)
+    np.testing.assert_allclose(w.pos_m, np.tile(peg.assembled_pos_m, (2000, 1)))
+    lo, hi = goal_cloud_box_m(peg)
+    assert np.all(w.goal_m >= lo) and np.all(w.goal_m <= hi)
+    # Uniform: every octant of the cloud gets goals.
+    mid = (lo + hi) / 2
+    octant = ((w.goal_m > mid) * [1, 2, 4]).sum(1)
+    assert np.bincount(octant, minlength=8).min() > 150
+
+
+def test_blocked_move_stays_and_costs_collision_reward(peg):
+    w = KinematicBatch(peg, 3, seed=0)
+    b = w.deadband
+    a = peg.assembled_pos_m
+    act = np.array([[0.0, 0.0, full(1.0, b)], [full(0.2, b), 0.0, 0.0], [0.0, 0.0, 0.0]])  # up 3 mm; 0.6 mm sideways; still
+    out = w.step(act)
+    np.testing.assert_array_equal(out["blocked"], [False, True, False])
+    np.testing.assert_allclose(w.pos_m[0], a + [0, 0, 3e-3])
+    np.testing.assert_allclose(w.pos_m[1], a)  # the wall blocked it: no motion
+    d = np.linalg.norm(w.goal_m - w.pos_m, axis=1)
+    np.testing.assert_allclose(out["reward"], -d / 0.01 + np.array([0.0, R_COLLISION, 0.0]))
+    assert not out["terminated"].any() and not out["truncated"].any()
+
+
+def test_goal_reward_terminates_and_truncation_at_max_steps(peg):
+    w = KinematicBatch(peg, 2, seed=0)
+    w.pos_m[:] = w.goal_m + [[0.0, 0.0, 1.5e-3], [0.0, 0.0, 10e-3]]  # free space above the part
+    w.steps[1] = w.max_steps - 1
+    out = w.step(np.zeros((2, 3)))
+    np.testing.assert_array_equal(out["terminated"], [True, False])
+    np.testing.assert_array_equal(out["truncated"], [False, True])
+    np.testing.assert_allclose(out["reward"][0], -1.5e-3 / 0.01 + R_GOAL)
+
+
+def test_screw_thread_couples_rotation_and_forbids_pulling_out(screw):
+    w = KinematicBatch(screw, 3, seed=0)
+    b = w.deadband
+    a = screw.assembled_pos_m
+    # 120 deg unscrewing advances pitch/3; a pure pull in the thread strips it (blocked);
+    # pulling while turning is just as bad.
+    act = np.array([[0, 0, 0, full(1.0, b)], [0, 0, full(0.5, b), 0], [0, 0, full(0.5, b), full(1.0, b)]])
+    out = w.step(act)
+    np.testing.assert_array_equal(out["blocked"], [False, True, True])
+    np.testing.assert_allclose(w.pos_m[0], a + [0, 0, 1.25e-3 / 3])
+    np.testing.assert_allclose(w.psi_rad[0], np.deg2rad(120))
+    np.testing.assert_allclose(w.quats_wxyz()[0], [np.cos(np.pi / 3), 0, 0, np.sin(np.pi / 3)])
+    # Screwing in further drives the head into the part: MuJoCo blocks it.
+    w2 = KinematicBatch(screw, 1, seed=0)
+    assert w2.step(np.array([[0, 0, 0, -full(1.0, b)]]))["blocked"][0]
+    # 6.4 turns (8 mm / 1.25 mm) free the screw; then it may move straight up.
+    n_turn_steps = int(np.ceil(8.0 / (1.25 / 3)))
+    for _ in range(n_turn_steps):
+        assert not w2.step(np.array([[0, 0, 0, full(1.0, b)]]))["blocked"][0]
+    assert w2.pos_m[0, 2] >= 0.0
+    assert not w2.step(np.array([[0, 0, full(1.0, b), 0]]))["blocked"][0]
+
+
+def test_torchrl_env_specs_and_partial_reset(peg):
+    env = AssemblyEnv(peg, n_envs=8, seed=0)
+    check_env_specs(env)
+    td = env.reset()
+    up = torch.zeros(8, 3)
+    up[:, 2] = 1.0
+    td.set("action", up)
+    td = env.step(td)
+    assert td["next", "observation"].shape == (8, 6)
+    z_cm = td["next", "observation"][:, 2]
+    np.testing.assert_allclose(z_cm.numpy(), np.full(8, -2.0 + 0.3), atol=1e-6)  # observation in cm, part frame
+    mask = torch.zeros(8, 1, dtype=torch.bool)
+    mask[3] = True
+    env.reset(TensorDict({"_reset": mask}, batch_size=[8]))
+    np.testing.assert_allclose(env.core.pos_m[3], peg.assembled_pos_m)
+    np.testing.assert_allclose(env.core.pos_m[2], peg.assembled_pos_m + [0, 0, 3e-3])
