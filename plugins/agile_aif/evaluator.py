@@ -28,6 +28,11 @@ DEFAULTS: dict[str, Any] = {
 }
 
 
+# Robots × axes × steps batched at once: OpenBLAS goes multi-threaded on wider matrices, which on a
+# small shared machine costs 10-100x (measured: a (8, 10) @ (10, 15000) product 1.3-12 ms, 8000 wide 46 µs).
+ROBOT_BLOCK_COLUMNS = 6000
+
+
 def softmax_neg(G: np.ndarray) -> np.ndarray:
     """Eq. 11's ``σ(−G)`` over the given robots (stable: shifted by the minimum)."""
     z = np.exp(-(G - G.min()))
@@ -187,6 +192,19 @@ class AifEvaluator:
         R = len(idx)
         if R == 0:
             return idx, win, None
+        # Robots in blocks of at most ROBOT_BLOCK_COLUMNS 1-D problems × steps (the cost is linear in robots).
+        block = max(1, ROBOT_BLOCK_COLUMNS // (3 * win.n_steps))
+        parts = [
+            self._compute_block(win, real[a : a + block], dxs[a : a + block], beliefs) for a in range(0, R, block)
+        ]
+        G, risk, amb = (np.concatenate([p[k] for p in parts]) for k in range(3))
+        marginals = None
+        if beliefs:
+            marginals = tuple(np.concatenate([p[3][k] for p in parts]) for k in range(2))
+        return idx, win, (G, risk, amb, marginals, dxs)
+
+    def _compute_block(self, win: Windows, real: list[np.ndarray], dxs: list[np.ndarray], beliefs: bool):
+        R = len(real)
         N, M, c = self.state_cells, self.obs_cells, self.cell_size_m
         W, T = win.n_windows, win.n_steps
 
@@ -225,7 +243,7 @@ class AifEvaluator:
         marginals = None
         if beliefs:
             marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))
-        return idx, win, (risk + amb, risk, amb, marginals, dxs)
+        return risk + amb, risk, amb, marginals
 
     def _plane_beliefs(self, win: Windows, s1: np.ndarray, s: np.ndarray) -> np.ndarray:
         """1-D marginals (R, 3, W, N), (R, 3, T, N) -> grids (R, 2, W, L+1, N_v, N_u)."""
