@@ -191,3 +191,21 @@ def test_shipped_tasks_grasps_are_reachable_in_the_default_cell(task_name, robot
     for r in result.to_dict()["robots"]:
         assert r["feasible"], r["reasons"]
         assert r["max_residual_mm"] <= 0.01 and r["min_manipulability"] > 0.05
+
+
+@pytest.mark.parametrize("task_name", TASKS)
+def test_cli_reach_on_a_shipped_task(cli, task_name):
+    from agile_core.registry import default_registry
+
+    task = default_registry().task(task_name)
+    if not (task.data_dir / "nominal.npz").exists():
+        pytest.skip(f"{task_name}: no trained nominal path shipped yet (agile learn {task_name})")
+    result = cli("reach", task_name, "--json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["task"] == task_name and doc["path_points"] == len(task.nominal_path())
+    assert doc["spin_free"] is (task_name == "screwing")
+    assert [r["name"] for r in doc["robots"]] == ["iiwa", "panda", "ur5e"]
+    for r in doc["robots"]:
+        assert r["feasible"] is True, r["reasons"]
+        assert r["max_residual_mm"] <= 0.01 and r["min_manipulability"] > 0.05
