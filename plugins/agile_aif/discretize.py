@@ -21,7 +21,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -109,6 +109,7 @@ class Windows:
     cell_from: np.ndarray  # (3, T) nominal state cell where each step starts
     cell_to: np.ndarray  # (3, T) ... and ends
     obs_to: np.ndarray  # (3, T) nominal observation cell where each step ends (C)
+    scratch: dict = field(default_factory=dict, compare=False, repr=False)  # evaluators' per-path caches
 
     @property
     def n_windows(self) -> int:
@@ -125,6 +126,11 @@ class Windows:
     @property
     def obs_cell_size_m(self) -> float:
         return self.cell_size_m * self.state_cells / self.obs_cells
+
+    @property
+    def first_step(self) -> np.ndarray:
+        """(W,) index of each window's first step (steps are in time order, windows contiguous)."""
+        return np.concatenate([[0], np.cumsum(self.length)[:-1]])
 
     @property
     def mask(self) -> np.ndarray:

@@ -268,6 +268,7 @@ def rollout(
     A: np.ndarray,
     mode: str = "paper",
     noise: str = "constant",
+    gather_index: np.ndarray | None = None,
 ):
     """Predicted 1-D state marginals of Q independent problems (e.g. robot × axis) over W windows and T steps.
 
@@ -278,7 +279,10 @@ def rollout(
     ``pos_in_window`` (T,) place each step; ``shift`` (Q, T) int is the nominal
     cell shift (B's nominal part), ``cum_shift`` (Q, T) int the nominal shift
     from the window start to the step's origin, ``sigma_step`` (Q, T) the Δx
-    of the step in cells (B's blur).
+    of the step in cells (B's blur). Under the static model (one Δx per
+    problem) pass ``sigma_start`` and ``sigma_step`` as (Q, 1): the fast path.
+    ``gather_index`` is :func:`constant_gather_index` of the same arguments
+    (robot-independent, so callers may cache it per path).
 
     ``noise="constant"``: every step blurs the noiseless nominal state once
     (the robot observes itself, errors do not pile up): ``s_τ = B_τ-1 s̄_τ-1``
@@ -295,25 +299,38 @@ def rollout(
     T = len(window_of)
     n = A.shape[1]
     squash = np.sqrt if mode == "paper" else (lambda x: x)
-    table = TransitionTable(np.concatenate([sigma_start.ravel(), sigma_step.ravel()]), n)
-    group_start = table.group[: Q * W]
-    group_step = table.group[Q * W :]
+    # Static model: one width per problem row, passed as (Q, 1); the table then has one entry per row value.
+    rows_only = sigma_start.shape[1] == 1 and sigma_step.shape[1] == 1
+    if rows_only:
+        table = TransitionTable(sigma_step[:, 0], n)
+        group_start = np.repeat(table.group, W)
+        group_step = np.repeat(table.group, T)
+    else:
+        table = TransitionTable(np.concatenate([sigma_start.ravel(), sigma_step.ravel()]), n)
+        group_start = table.group[: Q * W]
+        group_step = table.group[Q * W :]
 
-    D = table.column(start_cell.ravel(), group_start)  # (n, Q*W)
-    s1 = normalize(squash(D * A[start_obs.ravel()].T), axis=0)  # eq. 7 (o_1 one-hot: Aᵀo = row of A)
+    # eq. 7 for every (width, start cell, start observation) at once, then one gather (o_1 one-hot: Aᵀo = row of A)
+    D_all = cells_from_cdf(np.moveaxis(table.edgeT[:, n - 1 : 2 * n - 2, :], 1, 0), 1.0)  # (n, G, n_cells)
+    init = squash(D_all.transpose(1, 2, 0)[:, :, None, :] * A[None, None, :, :])  # (G, cell, obs, n)
+    total = init.sum(axis=-1, keepdims=True)  # 0 only for a cell outside its observation cell (never gathered)
+    init = np.divide(init, total, out=np.zeros_like(init), where=total > 0)
+    s1 = init[group_start, start_cell.ravel(), start_obs.ravel()].T  # (n, Q*W)
 
     if noise == "constant":
-        total = (cum_shift + shift).ravel()  # (Q*T,) shift from the window start
-        col = (np.arange(Q)[:, None] * W + window_of[None, :]).ravel()  # window-start column of each step
-        gs = group_step.reshape(Q, T)
-        if np.all(gs == gs[:, :1]):
-            H = table.edge_cdf(s1, np.repeat(gs[:, 0], W))  # (3n-3, Q*W)
-            flat = (np.arange(1, n)[:, None] - total[None, :] + (n - 2)) * (Q * W) + col[None, :]
-            F = np.take(H, flat)  # (n-1, Q*T): row j - k of each step's window-start column
-            pred = cells_from_cdf(F, 1.0)
+        if rows_only:
+            H = table.edge_cdf(s1, group_start)  # (3n-3, Q*W)
+            if gather_index is None:
+                gather_index = constant_gather_index(cum_shift + shift, window_of, W, n)
+            pred = cells_from_cdf(np.take(H, gather_index), 1.0)  # row j - k of each step's window-start column
         else:  # Δx varies along the path (configuration model): one apply per step
+            total = (cum_shift + shift).ravel()  # (Q*T,) shift from the window start
+            col = (np.arange(Q)[:, None] * W + window_of[None, :]).ravel()  # window-start column of each step
             pred = table.apply(s1[:, col], total, group_step)
-        s = normalize(squash(pred), axis=0).reshape(n, Q, T)
+        if mode == "paper":
+            np.sqrt(pred, out=pred)
+        pred /= pred.sum(axis=0)
+        s = pred.reshape(n, Q, T)
     else:
         s = np.empty((n, Q, T))
         s1q = s1.reshape(n, Q, W)
@@ -325,6 +342,19 @@ def rollout(
             nxt = table.apply(prev.reshape(n, Q * k), shift.ravel()[rows], group_step[rows])
             s[:, :, sel] = normalize(squash(nxt), axis=0).reshape(n, Q, k)
     return s1.reshape(n, Q, W), s
+
+
+def constant_gather_index(total_shift: np.ndarray, window_of: np.ndarray, W: int, n: int) -> np.ndarray:
+    """Flat index into :meth:`TransitionTable.edge_cdf`'s (3n-3, Q*W) output for every step's edges.
+
+    total_shift (Q, T) int: nominal shift from the window start to the step's end -> (n-1, Q*T).
+    """
+    Q, T = total_shift.shape
+    col = (np.arange(Q)[:, None] * W + window_of[None, :]).ravel()
+    idx = np.subtract.outer(np.arange(1, n) + (n - 2), total_shift.ravel())  # edge row j - k
+    idx *= Q * W
+    idx += col
+    return idx
 
 
 def step_efe(states: np.ndarray, A: np.ndarray, obs_nominal: np.ndarray):
@@ -339,7 +369,10 @@ def step_efe(states: np.ndarray, A: np.ndarray, obs_nominal: np.ndarray):
     batch = states.shape[1:]
     S = states.reshape(n, -1)
     q = A @ S  # (n_obs, P), >= 0 since A and S are
-    neg_entropy = (q * np.log(q + EPS)).sum(axis=0)
+    lq = q + EPS
+    np.log(lq, out=lq)
+    lq *= q
+    neg_entropy = lq.sum(axis=0)
     q_hit = q[np.asarray(obs_nominal).ravel(), np.arange(S.shape[1])]
     amb = ambiguity_vector(A) @ S
     return neg_entropy.reshape(batch), q_hit.reshape(batch), amb.reshape(batch)

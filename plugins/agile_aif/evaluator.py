@@ -216,26 +216,30 @@ class AifEvaluator:
         rel = coords_r[:, win.start].transpose(0, 2, 1) - win.lo_m[None]  # (R, 3, W)
         start_cell = np.clip(np.floor(rel / c), 0, N - 1).astype(int)
         start_obs = np.clip(np.floor(rel / win.obs_cell_size_m), 0, M - 1).astype(int)
-        sigma_start = np.broadcast_to((dx_sub[:, win.start] / c)[:, None, :], (R, 3, W))
-        sigma_step = np.broadcast_to((dx_sub[:, 1:] / c)[:, None, :], (R, 3, T))
-        shift = np.broadcast_to(win.cell_to - win.cell_from, (R, 3, T))
-        cum = np.broadcast_to(win.cell_from - win.cell_start[:, win.window_of], (R, 3, T))
+        if all(dx[0] == dx.min() == dx.max() for dx in dxs):  # static model: one width per robot
+            sig = np.repeat(np.array([dx[0] for dx in dxs]) / c, 3)[:, None]  # (R*3, 1)
+            sigma_start = sigma_step = sig
+        else:
+            sigma_start = np.broadcast_to((dx_sub[:, win.start] / c)[:, None, :], (R, 3, W)).reshape(R * 3, W)
+            sigma_step = np.broadcast_to((dx_sub[:, 1:] / c)[:, None, :], (R, 3, T)).reshape(R * 3, T)
         Q = R * 3
+        shift, cum, obs_nom, gather = self._path_arrays(win, R)
         s1, s = efe.rollout(
             start_cell.reshape(Q, W),
             start_obs.reshape(Q, W),
-            sigma_start.reshape(Q, W),
+            sigma_start,
             win.window_of,
             win.pos_in_window,
-            shift.reshape(Q, T),
-            cum.reshape(Q, T),
-            sigma_step.reshape(Q, T),
+            shift,
+            cum,
+            sigma_step,
             self.A,
             mode=self.mode,
             noise=self.noise,
+            gather_index=gather,
         )
         s = s.reshape(N, R, 3, T)  # cells first
-        parts = efe.step_efe(s, self.A, np.broadcast_to(win.obs_to, (R, 3, T)))  # 3 × (R, 3, T)
+        parts = efe.step_efe(s, self.A, obs_nom)  # 3 × (R, 3, T)
         risk = np.empty((R, 2, T))
         amb = np.empty((R, 2, T))
         for p, (du, dv) in enumerate(PLANE_COORDS):
@@ -244,6 +248,20 @@ class AifEvaluator:
         if beliefs:
             marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))
         return risk + amb, risk, amb, marginals
+
+    def _path_arrays(self, win: Windows, R: int):
+        """Robot-independent per-step arrays for a block of R robots, cached with the path's windows."""
+        key = ("block", R)
+        if key not in win.scratch:
+            T = win.n_steps
+            shift = np.ascontiguousarray(np.broadcast_to(win.cell_to - win.cell_from, (R, 3, T)).reshape(R * 3, T))
+            cum = np.ascontiguousarray(
+                np.broadcast_to(win.cell_from - win.cell_start[:, win.window_of], (R, 3, T)).reshape(R * 3, T)
+            )
+            obs = np.ascontiguousarray(np.broadcast_to(win.obs_to, (R, 3, T)))
+            gather = efe.constant_gather_index(cum + shift, win.window_of, win.n_windows, self.state_cells)
+            win.scratch[key] = (shift, cum, obs, gather)
+        return win.scratch[key]
 
     def _plane_beliefs(self, win: Windows, s1: np.ndarray, s: np.ndarray) -> np.ndarray:
         """1-D marginals (R, 3, W, N), (R, 3, T, N) -> grids (R, 2, W, L+1, N_v, N_u)."""
@@ -274,7 +292,7 @@ class AifEvaluator:
         G_window = np.zeros((R, W))
         if R:
             np.add.at(G_step, (slice(None), slice(None), win.step_of_transition), G)
-            np.add.at(G_window, (slice(None), win.window_of), G.sum(axis=1))
+            G_window = np.add.reduceat(G.sum(axis=1), win.first_step, axis=1)
         G_total = G.sum(axis=(1, 2))
         ax = win.axes
         origin = np.empty((2, W, 3))
@@ -327,9 +345,7 @@ class AifEvaluator:
             prob = softmax_neg(totals)
             normals = [[round(float(x), 6) for x in v] for v in win.axes.axes[:2]]
             G_plane, risk_plane, amb_plane = G.sum(axis=2), risk.sum(axis=2), amb.sum(axis=2)  # (R, 2)
-            window_G = np.zeros((len(idx), win.n_windows))
-            np.add.at(window_G, (slice(None), win.window_of), G.sum(axis=1))
-            window_G = np.round(window_G, 6).tolist()
+            window_G = np.round(np.add.reduceat(G.sum(axis=1), win.first_step, axis=1), 6).tolist()
             worst = G.reshape(len(idx), -1).argmax(axis=1)
             for r, i in enumerate(idx):
                 p_, t_ = divmod(int(worst[r]), win.n_steps)
