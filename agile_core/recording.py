@@ -61,6 +61,7 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
     rec = rr.RecordingStream("agile", make_default=False, make_thread_default=False)
     rec.save(str(tmp))
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.send_blueprint(_blueprint(runs))
 
     # Robots are the cell's: log their meshes once, move them every step.
     robots = {}
@@ -79,7 +80,7 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
                 static=True)
 
     offset = 0
-    for run in runs:
+    for i_run, run in enumerate(runs):
         task = run.report.task
         n = len(run.nominal_world)
         root = f"world/{task}"
@@ -117,12 +118,42 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
         _log_evaluation(rr, rec, run, offset)
         rec.set_time("step", sequence=offset + n - 1)
         rec.log("log", rr.TextLog(_choice_text(run.report), level="INFO"))
-        rec.set_time("step", sequence=offset + n + GAP_STEPS - 1)
-        rec.log(root, rr.Clear(recursive=True))
+        if i_run < len(runs) - 1:  # the last task stays on screen at the end of the timeline
+            rec.set_time("step", sequence=offset + n + GAP_STEPS - 1)
+            rec.log(root, rr.Clear(recursive=True))
         offset += n + GAP_STEPS
     rec.flush()
     rec.disconnect()
     tmp.replace(path)
+
+
+def _blueprint(runs):
+    """Cell in 3D beside G over time, the belief grids and the decisions."""
+    import rerun.blueprint as rrb
+
+    names = list(dict.fromkeys(r.spec.name for run in runs for r in run.robots))
+    beliefs = [rrb.Spatial2DView(origin=f"/aif/{n}/plane{p}", name=f"{n} belief, plane {p}")
+               for n in names for p in range(2)]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(origin="/world", name="cell"),
+                rrb.TextLogView(origin="/log", name="allocations"),
+                row_shares=[4, 1],
+            ),
+            rrb.Vertical(
+                rrb.Tabs(
+                    rrb.TimeSeriesView(origin="/G", name="G (cumulative) per robot"),
+                    rrb.TimeSeriesView(origin="/G_step", name="G per step and plane"),
+                    rrb.TimeSeriesView(origin="/joints", name="joint angles (rad)"),
+                ),
+                rrb.Grid(*beliefs, grid_columns=2),
+                row_shares=[2, 3],
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
 
 
 def _choice_text(report) -> str:
@@ -147,11 +178,11 @@ def _log_evaluation(rr, rec, run, offset: int) -> None:
             rec.set_time("step", sequence=offset + k + 1)
             rec.log(f"G/{task}/{robot}", rr.Scalars(float(cumulative[k])))
             for p in range(g.shape[0]):
-                rec.log(f"G/{task}/{robot}/plane{p}", rr.Scalars(float(g[p, k])))
+                rec.log(f"G_step/{task}/{robot}/plane{p}", rr.Scalars(float(g[p, k])))
     for robot, grids in step_beliefs(run).items():  # (n_planes, n_steps - 1, N, N)
         for k in range(grids.shape[1]):
             rec.set_time("step", sequence=offset + k + 1)
             for p in range(grids.shape[0]):
                 img = grids[p, k][::-1]  # row 0 at the top in an image, v up in the plane
                 img = (255 * img / max(float(img.max()), 1e-300)).astype(np.uint8)
-                rec.log(f"aif/{task}/{robot}/plane{p}/belief", rr.Image(img))
+                rec.log(f"aif/{robot}/plane{p}", rr.Image(img))

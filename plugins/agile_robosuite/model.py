@@ -171,3 +171,9 @@ class RobosuiteRobot:
             feasible=feasible,
             reasons=reasons,
         )
+
+    def visual_meshes(self):
+        """Link meshes and their world placements per posture, for recordings (see visuals.py)."""
+        from agile_robosuite.visuals import robot_visuals
+
+        return robot_visuals(self.kin, self.T_world_base)
