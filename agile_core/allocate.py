@@ -43,6 +43,23 @@ class TaskRun:
     extras: dict[str, Any] = field(default_factory=dict)
 
 
+def nominal_for(task, policy: Path | None = None) -> NominalPath:
+    """The task's shipped nominal path, or the reversed rollout of ``policy`` (a policy file for this task)."""
+    if policy is None:
+        return task.nominal_path()
+    from agile_core.learning.policy import file_sha256, load_policy
+    from agile_core.learning.rollout import nominal_from_rollout
+
+    policy = Path(policy)
+    if not policy.is_file():
+        raise AgileError(f"--policy {policy}: no such file")
+    net = load_policy(policy, task.name)
+    try:
+        return nominal_from_rollout(task, net, file_sha256(policy))
+    except RuntimeError as exc:
+        raise AgileError(f"--policy {policy}: {exc}") from None
+
+
 def _pose_summary(T: np.ndarray) -> list[float]:
     yaw_deg = float(Rotation.from_matrix(T[:3, :3]).as_euler("xyz", degrees=True)[2])
     return [*map(float, T[:3, 3]), yaw_deg]
@@ -90,8 +107,9 @@ class Cell:
         target_pose=None,
         realization: str = "static",
         nominal: NominalPath | None = None,
+        policy: Path | None = None,
     ) -> TaskRun:
-        """Allocate one task; ``nominal`` overrides the task's shipped nominal path."""
+        """Allocate one task. ``nominal`` (or the rollout of ``policy``) replaces the shipped nominal path."""
         from agile_core.realization import realize
 
         if realization not in REALIZATIONS:
@@ -100,7 +118,7 @@ class Cell:
         task = self.registry.task(task_name)
         ev = self.evaluator(evaluator, evaluator_options)
         T_world_part = target_pose_matrix(target_pose)
-        nominal_part = nominal if nominal is not None else task.nominal_path()
+        nominal_part = nominal if nominal is not None else nominal_for(task, policy)
         models = [self.model(r) for r in self.robots]
         solved = reach_nominal(nominal_part, task.T_object_grasp, self.robots, T_world_part, self.registry,
                                models=models, spin_free=task_spins(task))
@@ -185,6 +203,7 @@ def allocate(
     evaluator_options: dict | None = None,
     target_pose=None,
     realization: str = "static",
+    policy: Path | None = None,
     assign_capacity: int | None = None,
 ) -> AllocationReport | list[AllocationReport] | AssignmentReport:
     """Allocate one task (-> AllocationReport) or several (-> list), or assign several
@@ -195,7 +214,7 @@ def allocate(
         raise UsageError("no task given; see `agile tasks list`")
     runs = [
         cell.run(n, evaluator=evaluator, evaluator_options=evaluator_options, target_pose=target_pose,
-                 realization=realization)
+                 realization=realization, policy=policy)
         for n in names
     ]
     if assign_capacity is not None:

@@ -40,9 +40,10 @@ def print_allocation(report) -> None:
         ])
     pose = ", ".join(f"{v:g}" for v in report.target_pose)
     print_table(
-        f"{report.task} — evaluator {report.evaluator}, part at ({pose}), Δx model {report.realization}",
+        report.task,
         ["robot", "feasible", "G" if report.evaluator == "aif" else "score", "σ(−G)", "Δx mm", "reasons"],
         rows,
+        caption=f"evaluator {report.evaluator} · part at ({pose}) · Δx model {report.realization}",
     )
     typer.echo(f"{report.task}: " + (f"chosen {report.chosen}" if report.chosen else "no robot can do this task"))
 
@@ -69,6 +70,7 @@ def register(app: typer.Typer) -> None:
         evaluator: str = typer.Option("aif", "--evaluator", help="aif | baseline | threshold (or a plugin's)"),
         target_pose: Optional[str] = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg]"),
         realization: str = typer.Option("static", "--realization", help="Δx model: static (paper) | configuration"),
+        policy: Optional[Path] = typer.Option(None, "--policy", help="policy file to roll out instead of the shipped nominal path (one task)"),
         assign: bool = typer.Option(False, "--assign", help="assign the tasks jointly to the cell's robots"),
         capacity: int = typer.Option(1, "--capacity", min=1, help="with --assign: tasks one robot may take"),
         record: Optional[Path] = typer.Option(None, "--record", help="write a rerun recording (.rrd)"),
@@ -80,8 +82,11 @@ def register(app: typer.Typer) -> None:
 
         _check_writable(record, ".rrd", "--record")
         _check_writable(plot, ".png", "--plot")
+        if policy is not None and len(tasks) != 1:
+            raise UsageError(f"--policy {policy}: a policy belongs to one task, got {len(tasks)} tasks")
         cell = Cell(robots, robots_dir or [])
-        runs = [cell.run(t, evaluator=evaluator, target_pose=target_pose, realization=realization) for t in tasks]
+        runs = [cell.run(t, evaluator=evaluator, target_pose=target_pose, realization=realization, policy=policy)
+                for t in tasks]
         _write_outputs(runs, record, plot)
         if assign:
             result = cell.assign(runs, capacity)

@@ -27,8 +27,8 @@ def echo_json(obj: Any) -> None:
     typer.echo(json.dumps(obj, indent=2, default=str))
 
 
-def print_table(title: str, columns: list[str], rows: list[list[Any]]) -> None:
-    table = Table(title=title)
+def print_table(title: str, columns: list[str], rows: list[list[Any]], caption: str | None = None) -> None:
+    table = Table(title=title, caption=caption)
     for c in columns:
         table.add_column(c, overflow="fold")
     for r in rows:
