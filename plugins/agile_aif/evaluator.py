@@ -209,17 +209,18 @@ class AifEvaluator:
         W, T = win.n_windows, win.n_steps
 
         # One 1-D problem per robot and principal axis (the planes share PC3).
-        coords = win.axes.coords(np.stack(real))  # (R, n, 3)
-        a0, a1 = coords[:, win.seg_index], coords[:, win.seg_index + 1]
-        coords_r = a0 + win.seg_frac[None, :, None] * (a1 - a0)  # (R, n_sub, 3)
-        dx_sub = win.resample(np.stack(dxs).T).T  # (R, n_sub)
-        rel = coords_r[:, win.start].transpose(0, 2, 1) - win.lo_m[None]  # (R, 3, W)
+        # The realized position at each window start (sub-points interpolate the realized path).
+        k, f = win.seg_index[win.start], win.seg_frac[win.start][:, None]  # (W,), (W, 1)
+        real_a = np.stack(real)  # (R, n, 3)
+        at_start = real_a[:, k] + f * (real_a[:, k + 1] - real_a[:, k])  # (R, W, 3) world
+        rel = win.axes.coords(at_start).transpose(0, 2, 1) - win.lo_m[None]  # (R, 3, W)
         start_cell = np.clip(np.floor(rel / c), 0, N - 1).astype(int)
         start_obs = np.clip(np.floor(rel / win.obs_cell_size_m), 0, M - 1).astype(int)
-        if all(dx[0] == dx.min() == dx.max() for dx in dxs):  # static model: one width per robot
-            sig = np.repeat(np.array([dx[0] for dx in dxs]) / c, 3)[:, None]  # (R*3, 1)
-            sigma_start = sigma_step = sig
+        dx_a = np.stack(dxs)  # (R, n)
+        if (dx_a == dx_a[:, :1]).all():  # static model: one width per robot
+            sigma_start = sigma_step = np.repeat(dx_a[:, 0] / c, 3)[:, None]  # (R*3, 1)
         else:
+            dx_sub = win.resample(dx_a.T).T  # (R, n_sub)
             sigma_start = np.broadcast_to((dx_sub[:, win.start] / c)[:, None, :], (R, 3, W)).reshape(R * 3, W)
             sigma_step = np.broadcast_to((dx_sub[:, 1:] / c)[:, None, :], (R, 3, T)).reshape(R * 3, T)
         Q = R * 3
