@@ -148,3 +148,17 @@ def test_cli_nominal_must_exist(cli):
     res = cli("simulate", "peg_in_hole", "--robot", "ur5e", "--nominal", "/nonexistent/nominal.npz")
     assert res.exit_code == 2
     assert "no such file" in res.output
+
+
+def test_compare_is_inconclusive_when_the_physics_does_not_separate_robots():
+    # Touched during the motion, but no robot is held against the part: all hold forces are zero.
+    sims = [_sim("a", 1500, 0.1, 0.0), _sim("b", 2000, 0.1, 0.0), _sim("c", 2500, 0.15, 0.0)]
+    v = compare("t", "aif", [_score("a", 1.0), _score("b", 2.0), _score("c", 3.0)], sims)
+    assert v.verdict == "inconclusive" and v.agrees is False
+    assert "same" in v.note
+
+
+def test_compare_tie_for_best_counts_the_chosen_robot():
+    sims = [_sim("a", 1500, 0.1, 0.2), _sim("b", 2000, 0.1, 0.2), _sim("c", 2500, 0.15, 0.9)]
+    v = compare("t", "aif", [_score("a", 2.0), _score("b", 1.0), _score("c", 3.0)], sims)
+    assert v.verdict == "agrees" and v.physics_best == "b" and v.physics_best_tied == ["a", "b"]

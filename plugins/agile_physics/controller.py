@@ -21,6 +21,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -74,6 +75,12 @@ class ImpedanceGains:
     zeta: float = 1.0
     posture_k_nm_per_rad: float = DEFAULT_POSTURE_STIFFNESS_NM_PER_RAD
 
+    @cached_property
+    def k_sqrt_diag(self) -> np.ndarray | None:
+        """(6,) √K when K is diagonal (the fast path of the damping design), else None."""
+        k = np.diag(self.K)
+        return np.sqrt(k) if np.count_nonzero(self.K - np.diag(k)) == 0 else None
+
 
 def impedance_torque(
     gains: ImpedanceGains,
@@ -89,8 +96,18 @@ def impedance_torque(
     accel_des: np.ndarray | None = None,  # (6,) desired acceleration (feed-forward Λ·a of the commanded motion)
 ) -> np.ndarray:
     """Joint torques (dof,) of the Cartesian impedance law in the module docstring."""
-    Lam, Minv = task_inertia(J, M)
-    D = critical_damping(Lam, gains.K, gains.zeta)
+    Minv = np.linalg.inv(M)
+    Linv = J @ Minv @ J.T
+    # One eigendecomposition gives both Λ and Λ^½ (this runs every 2 ms step).
+    w, V = np.linalg.eigh(0.5 * (Linv + Linv.T))
+    w = np.maximum(w, 1e-6)
+    Lam = (V / w) @ V.T
+    A = (V / np.sqrt(w)) @ V.T  # Λ^½
+    k1 = gains.k_sqrt_diag
+    if k1 is not None:
+        D = gains.zeta * (A * k1[None, :] + k1[:, None] * A)
+    else:
+        D = critical_damping(Lam, gains.K, gains.zeta)
     F = gains.K @ dx + D @ (twist_des - twist)  # (6,) task wrench at the controlled point
     if accel_des is not None:
         F = F + Lam @ accel_des

@@ -107,6 +107,7 @@ def execute(
     M_full = np.zeros((m.nv, m.nv))
     f6 = np.zeros(6)
     J = np.zeros((6, len(dof_adr)))
+    arm_only = m.nv == len(dof_adr) and np.array_equal(dof_adr, np.arange(m.nv))  # the usual scene: no other dofs
     force = np.zeros(n_steps)
     n_contacts = np.zeros(n_steps, dtype=int)
     dev = np.zeros(n_steps)
@@ -117,7 +118,7 @@ def execute(
         mujoco.mj_jacSite(m, d, jacp, jacr, scene.site_id)
         J[:3], J[3:] = jacp[:, dof_adr], jacr[:, dof_adr]
         mujoco.mj_fullM(m, M_full, d.qM)
-        M = M_full[np.ix_(dof_adr, dof_adr)]
+        M = M_full if arm_only else M_full[np.ix_(dof_adr, dof_adr)]
         p = d.site_xpos[scene.site_id]
         R = d.site_xmat[scene.site_id].reshape(3, 3)
         qd = d.qvel[dof_adr]
@@ -130,7 +131,7 @@ def execute(
         f, nc = contact_force_on_object_world(scene, f6)
         force[k], n_contacts[k] = np.linalg.norm(f), nc
         bad = None
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or not np.isfinite(force[k]):
+        if not np.isfinite(force[k] + d.qpos.sum() + d.qvel.sum()):
             bad = f"NaN in the state at t = {k * dt:.3f} s"
         elif d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             bad = f"MuJoCo reported bad accelerations at t = {k * dt:.3f} s"

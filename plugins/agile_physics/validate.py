@@ -11,8 +11,10 @@ the quasi-static Hooke's-law force ``k · Δx`` the evaluator's
 force-normalized displacement stands for. Peak (impact-dominated) and
 time-mean forces are reported beside it, with their own τ.
 
-A validation in which no robot touched the part in any run has nothing to
-predict: it is *inconclusive* and never counts as agreement.
+A validation in which no robot touched the part in any run, or in which the
+physics figure is the same for every robot (e.g. all zero), has nothing to
+predict: it is *inconclusive* and never counts as agreement. When several
+robots tie for the physics' best, the evaluator agrees if it chose one of them.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from scipy.stats import kendalltau
 from agile_physics.simulate import PhysicsOptions, RobotSimulation, simulate_robot
 
 RANK_METRIC = "hold_contact_force_n"
+TIE_N = 1e-3  # physics figures closer than this (N) do not rank robots apart
 ALSO_REPORTED = ("peak_contact_force_n", "mean_contact_force_n", "rms_deviation_mm")
 
 
@@ -56,6 +59,7 @@ class Validation:
     rows: list[dict] = field(default_factory=list)
     chosen: str | None = None
     physics_best: str | None = None
+    physics_best_tied: list = field(default_factory=list)  # every robot within TIE_N of the best
     kendall_tau: float | None = None
     kendall_tau_by: dict = field(default_factory=dict)
     agrees: bool = False
@@ -70,6 +74,7 @@ class Validation:
             "rank_metric": RANK_METRIC,
             "chosen": self.chosen,
             "physics_best": self.physics_best,
+            "physics_best_tied": self.physics_best_tied,
             "kendall_tau": self.kendall_tau,
             "kendall_tau_by": self.kendall_tau_by,
             "agrees": self.agrees,
@@ -106,7 +111,10 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
     scored = [r for r in feas if r["score"] is not None and np.isfinite(r["score"])]
     v.chosen = min(scored, key=lambda r: r["score"])["robot"] if scored else None
     measured = [r for r in feas if r[RANK_METRIC] is not None]
-    v.physics_best = min(measured, key=lambda r: r[RANK_METRIC])["robot"] if measured else None
+    if measured:
+        best = min(r[RANK_METRIC] for r in measured)
+        v.physics_best_tied = [r["robot"] for r in measured if r[RANK_METRIC] <= best + TIE_N]
+        v.physics_best = v.physics_best_tied[0]
     v.kendall_tau = _tau(score_vals, phys_vals)
     v.kendall_tau_by = {m: _tau(score_vals, [r[m] if r["feasible"] else None for r in rows]) for m in ALSO_REPORTED}
     touched = sum((r["touched_runs"] or 0) for r in feas)
@@ -116,8 +124,13 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
         v.note = "no robot touched the part in any run: the forces are all zero and predict nothing"
     elif len(measured) < 2:
         v.note = "fewer than two robots have physics figures: no ranking to compare"
+    elif len(v.physics_best_tied) == len(measured):
+        v.note = (f"every robot has the same {RANK_METRIC} (within {TIE_N:g} N): "
+                  "the physics does not rank them, so there is nothing to agree with")
     else:
-        v.agrees = v.chosen == v.physics_best
+        v.agrees = v.chosen in v.physics_best_tied
+        if v.agrees:
+            v.physics_best = v.chosen
         v.verdict = "agrees" if v.agrees else "disagrees"
     return v
 
