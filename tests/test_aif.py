@@ -103,6 +103,21 @@ def test_realized_offset_increases_G():
     np.testing.assert_allclose(G[0], scores_of(AifEvaluator(), nominal, [candidate("x", 0.1e-3, n)])[0], rtol=1e-12)
 
 
+def test_realized_path_outside_the_window_is_clamped_and_finite():
+    nominal = peg_path(1.0)
+    n = len(nominal)
+    axes = principal_axes(nominal.positions_m).axes
+    G = scores_of(
+        AifEvaluator(),
+        nominal,
+        [
+            Candidate(spec(f"o{k}"), realized_path(f"o{k}", nominal.positions_m + off * axes[2]), np.full(n, 0.1e-3))
+            for k, off in enumerate([0.0, 0.3e-3, 5e-3, 50e-3])
+        ],
+    )
+    assert np.isfinite(G).all() and G[0] < G[1] < G[2] and G[2] == pytest.approx(G[3])  # clamped to the edge
+
+
 def test_configuration_model_dx_along_the_path():
     nominal = peg_path(1.0)
     n = len(nominal)
