@@ -319,10 +319,11 @@ def rollout(
 
     if noise == "constant":
         if rows_only:
-            H = table.edge_cdf(s1, group_start)  # (3n-3, Q*W)
+            # (Q, 3n-3, W): one batched product, each problem row with its own width
+            H = np.matmul(table.edgeT[table.group], s1.reshape(n, Q, W).transpose(1, 0, 2))
             if gather_index is None:
                 gather_index = constant_gather_index(cum_shift + shift, window_of, W, n)
-            pred = cells_from_cdf(np.take(H, gather_index), 1.0)  # row j - k of each step's window-start column
+            pred = cells_from_cdf(np.take(H, gather_index), 1.0)  # row j - k of each step's window start
         else:  # Δx varies along the path (configuration model): one apply per step
             total = (cum_shift + shift).ravel()  # (Q*T,) shift from the window start
             col = (np.arange(Q)[:, None] * W + window_of[None, :]).ravel()  # window-start column of each step
@@ -345,15 +346,15 @@ def rollout(
 
 
 def constant_gather_index(total_shift: np.ndarray, window_of: np.ndarray, W: int, n: int) -> np.ndarray:
-    """Flat index into :meth:`TransitionTable.edge_cdf`'s (3n-3, Q*W) output for every step's edges.
+    """Flat index into the (Q, 3n-3, W) blurred edge masses of the window starts, for every step's edges.
 
     total_shift (Q, T) int: nominal shift from the window start to the step's end -> (n-1, Q*T).
     """
     Q, T = total_shift.shape
-    col = (np.arange(Q)[:, None] * W + window_of[None, :]).ravel()
+    base = (np.arange(Q)[:, None] * ((3 * n - 3) * W) + window_of[None, :]).ravel()  # (Q*T,)
     idx = np.subtract.outer(np.arange(1, n) + (n - 2), total_shift.ravel())  # edge row j - k
-    idx *= Q * W
-    idx += col
+    idx *= W
+    idx += base
     return idx
 
 
