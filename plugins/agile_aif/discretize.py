@@ -188,25 +188,24 @@ def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, 
     window_of = np.repeat(np.arange(W), length)  # (T,)
     pos = np.arange(n_sub - 1) - starts[window_of]
     c_obs = cell_size_m * state_cells / obs_cells
-    lo = np.empty((3, W))
-    for d in range(3):
-        x = coords[:, d]
-        # Window extent along the axis: its points are start .. start+length.
-        ext_min = np.minimum.reduceat(x[:-1], starts)
-        ext_max = np.maximum.reduceat(x[:-1], starts)
-        ext_min = np.minimum(ext_min, x[ends])
-        ext_max = np.maximum(ext_max, x[ends])
-        # Grids share one lattice whose cells are centred on the first nominal point, so that
-        # a stationary coordinate sits mid-cell rather than on an edge (where rounding decides).
-        edge0 = x[0] - 0.5 * cell_size_m
-        centre = 0.5 * (ext_min + ext_max)
-        lo[d] = edge0 + cell_size_m * np.round((centre - edge0) / cell_size_m - 0.5 * state_cells)
+    # Window extent along each axis: its points are start .. start+length.
+    ext_min = np.minimum(np.minimum.reduceat(coords[:-1], starts, axis=0), coords[ends])  # (W, 3)
+    ext_max = np.maximum(np.maximum.reduceat(coords[:-1], starts, axis=0), coords[ends])
+    # Grids share one lattice whose cells are centred on the first nominal point, so that
+    # a stationary coordinate sits mid-cell rather than on an edge (where rounding decides).
+    edge0 = coords[0] - 0.5 * cell_size_m  # (3,)
+    centre = 0.5 * (ext_min + ext_max)
+    lo = (edge0 + cell_size_m * np.round((centre - edge0) / cell_size_m - 0.5 * state_cells)).T  # (3, W)
 
-    def cell(points: np.ndarray, wins: np.ndarray, size: float, count: int) -> np.ndarray:
-        rel = coords[points].T - lo[:, wins]  # (3, k)
-        return np.clip(np.floor(rel / size), 0, count - 1).astype(int)
+    # Each step's start and end point in its own window's grid (a boundary point is in two windows).
+    rel_from = coords[:-1].T - lo[:, window_of]  # (3, T)
+    rel_to = coords[1:].T - lo[:, window_of]
+    cell_from = np.clip(np.floor(rel_from / cell_size_m), 0, state_cells - 1).astype(int)
+    cell_to = np.clip(np.floor(rel_to / cell_size_m), 0, state_cells - 1).astype(int)
+    obs_to = np.clip(np.floor(rel_to / c_obs), 0, obs_cells - 1).astype(int)
+    first_step = np.concatenate([[0], np.cumsum(length)[:-1]])
+    cell_start = cell_from[:, first_step]  # a window's first step starts at its first point
 
-    steps = np.arange(n_sub - 1)
     return Windows(
         axes=axes,
         cell_size_m=cell_size_m,
@@ -222,8 +221,8 @@ def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, 
         window_of=window_of,
         pos_in_window=pos,
         lo_m=lo,
-        cell_start=cell(starts, np.arange(W), cell_size_m, state_cells),
-        cell_from=cell(steps, window_of, cell_size_m, state_cells),
-        cell_to=cell(steps + 1, window_of, cell_size_m, state_cells),
-        obs_to=cell(steps + 1, window_of, c_obs, obs_cells),
+        cell_start=cell_start,
+        cell_from=cell_from,
+        cell_to=cell_to,
+        obs_to=obs_to,
     )
