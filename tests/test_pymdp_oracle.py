@@ -27,6 +27,14 @@ def pymdp_G(A: np.ndarray, qs_list: list[np.ndarray], C: np.ndarray) -> float:
     return -(control.calc_expected_utility(qo, Cobj) + control.calc_states_info_gain(utils.to_obj_array(A), [utils.to_obj_array(s) for s in qs_list]))
 
 
+def obj(*arrays) -> np.ndarray:
+    """pymdp's object array of factors (utils.to_obj_array would squeeze a single action axis)."""
+    out = np.empty(len(arrays), dtype=object)
+    for i, a in enumerate(arrays):
+        out[i] = a
+    return out
+
+
 def random_model(rng, n_obs, n_state):
     A = rng.random((n_obs, n_state)) ** 3
     A /= A.sum(axis=0)
@@ -66,53 +74,73 @@ def test_sparse_A_and_peaked_states():
     np.testing.assert_allclose(G_m, pymdp_G(A, [s], C_raw), rtol=1e-12)
 
 
-def _window_model(details, ev, r, p, w, n=10):
-    """The dense grid model of one window of one robot, rebuilt from the evaluator's own arrays."""
-    L = int(details.mask[w].sum())
-    belief = details.belief[r, p, w, : L + 1].reshape(L + 1, n * n)  # [i_v, i_u] -> i_v * n + i_u
-    return L, belief
+def _paths():
+    out = [pytest.param(peg_path(0.3), id="synthetic_peg")]
+    try:
+        import agile_tasks
+        from agile_core.cell import default_T_world_part
+        from agile_core.errors import AgileError
+        from agile_core.plugins import PluginHost
+        from agile_core.registry import Registry
+    except ImportError:
+        return out
+    host = PluginHost(entry_points=False)
+    host.add(agile_tasks, "tasks")
+    for name, task in sorted(Registry.build(host).tasks.items()):
+        try:
+            out.append(pytest.param(task.nominal_path().transformed(default_T_world_part()), id=name))
+        except AgileError:
+            continue  # not trained yet
+    return out
 
 
+@pytest.mark.parametrize("nominal", _paths())
+@pytest.mark.parametrize("noise", ["accumulating", "constant"])
 @pytest.mark.parametrize("robot", [0, 2])
-def test_real_window_rollout_and_G_against_pymdp(robot):
-    """A real window of a real path, exact mode with accumulating noise: pymdp rolls the same B forward."""
-    nominal = peg_path(0.3)
+def test_real_window_rollout_and_G_against_pymdp(nominal, noise, robot):
+    """A real window of a real path, exact mode: pymdp rolls the same B forward and scores the same G."""
     cands = paper_candidates(len(nominal))
-    ev = AifEvaluator(mode="exact", noise="accumulating")
+    ev = AifEvaluator(mode="exact", noise=noise)
     d = ev.details(nominal, cands)
     win = ev.windows(nominal.positions_m)
     w = int(np.argmax(win.length))  # the longest window
     L = int(win.length[w])
-    assert L >= 2
     n, m = ev.state_cells, ev.obs_cells
     dims = [(1, 2), (0, 2)]
     dx_c = cands[robot].dx_m[0] / ev.cell_size_m
     steps = np.flatnonzero(win.window_of == w)
+
+    def B(du, dv, kind, t):
+        ref = win.cell_from[:, t] if kind == "step" else win.cell_start[:, w]  # constant: from the window start
+        return np.kron(
+            efe.transition_matrices(np.array(win.cell_to[dv, t] - ref[dv]), np.array(dx_c), n),
+            efe.transition_matrices(np.array(win.cell_to[du, t] - ref[du]), np.array(dx_c), n),
+        )
+
     for p in range(2):
         du, dv = dims[p]
-        # B per step from the window's nominal cell shifts, one pymdp action per step
-        Bs = np.stack(
-            [
-                np.kron(
-                    efe.transition_matrices(np.array(win.cell_to[dv, t] - win.cell_from[dv, t]), np.array(dx_c), n),
-                    efe.transition_matrices(np.array(win.cell_to[du, t] - win.cell_from[du, t]), np.array(dx_c), n),
-                )
-                for t in steps
-            ],
-            axis=-1,
-        )  # (100, 100, L)
-        np.testing.assert_allclose(Bs.sum(axis=0), 1.0, rtol=1e-13)
         s1 = d.belief[robot, p, w, 0].ravel()
-        qs_pi = control.get_expected_states(utils.to_obj_array(s1), utils.to_obj_array(Bs), np.arange(L)[:, None])
         ours = d.belief[robot, p, w, 1 : L + 1].reshape(L, n * n)
-        np.testing.assert_allclose(np.stack([q[0] for q in qs_pi]), ours, atol=1e-13)
+        if noise == "accumulating":  # one pymdp action per step
+            Bs = np.stack([B(du, dv, "step", t) for t in steps], axis=-1)  # (100, 100, L)
+            np.testing.assert_allclose(Bs.sum(axis=0), 1.0, rtol=1e-13)
+            qs_pi = control.get_expected_states(utils.to_obj_array(s1), utils.to_obj_array(Bs), np.arange(L)[:, None])
+            theirs = np.stack([q[0] for q in qs_pi])
+        else:  # each step: one prediction from s_1 under the total shift
+            theirs = np.stack(
+                [
+                    control.get_expected_states(utils.to_obj_array(s1), obj(B(du, dv, "total", t)[:, :, None]), np.zeros((1, 1)))[0][0]
+                    for t in steps
+                ]
+            )
+        np.testing.assert_allclose(theirs, ours, atol=1e-13)
 
         # G: the window's preferred observations as a time-varying raw C (n_obs, L), as a pymdp user writes it
         A = np.kron(efe.overlap_matrix(n, m), efe.overlap_matrix(n, m))
         C_raw = np.stack(
             [np.log((np.arange(m * m) == win.obs_to[dv, t] * m + win.obs_to[du, t]) + efe.EPS) for t in steps], axis=1
         )
-        G_pymdp = pymdp_G(A, [q[0] for q in qs_pi], C_raw)
+        G_pymdp = pymdp_G(A, list(theirs), C_raw)
         G_ours = d.G[robot, p, w, :L].sum()
         np.testing.assert_allclose(G_ours, G_pymdp, rtol=1e-6)  # our convention: ln(A + 1e-16), all states
         # mirroring pymdp's constants (ln(A + e^-16), states below e^-16 skipped in the info gain): 1e-10
