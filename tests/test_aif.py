@@ -188,6 +188,17 @@ def test_details_arrays():
     assert peak[0] > peak[1] > peak[2]
 
 
+def test_step_beliefs_are_the_last_sub_step_of_each_policy_step():
+    nominal = peg_path(3.0)  # 3 mm steps: several sub-steps each
+    d = AifEvaluator().details(nominal, paper_candidates(len(nominal)))
+    sb = d.step_beliefs()
+    assert sb.shape == (3, 2, len(nominal) - 1, 10, 10)
+    np.testing.assert_allclose(sb.sum(axis=(-1, -2)), 1.0, rtol=1e-12)
+    k = 4
+    w, l = [int(x[-1]) for x in np.nonzero(d.policy_step == k)]  # last sub-step of step k
+    np.testing.assert_allclose(sb[:, :, k], d.belief[:, :, w, l + 1])
+
+
 def test_details_without_beliefs_and_without_feasible_robots():
     nominal = peg_path(2.0)
     cands = paper_candidates(len(nominal))

@@ -123,6 +123,18 @@ class AifDetails:
     state_cells: int
     obs_cells: int
 
+    def step_beliefs(self) -> np.ndarray:
+        """(R, 2, n-1, N, N) the belief grid at the end of every policy step (its last sub-step)."""
+        if self.belief is None:
+            raise ValueError("details were computed with beliefs=False")
+        n_steps = self.G_step.shape[-1]
+        w_of = np.zeros(n_steps, dtype=int)
+        l_of = np.zeros(n_steps, dtype=int)
+        w, l = np.nonzero(self.mask)  # in time order (windows, then steps)
+        w_of[self.policy_step[w, l]] = w  # later sub-steps overwrite earlier ones
+        l_of[self.policy_step[w, l]] = l
+        return self.belief[:, :, w_of, l_of + 1]
+
     def cell_centres_world(self, plane: int, window: int) -> np.ndarray:
         """(N, N, 3) world position of every state cell centre of one window ([i_v, i_u])."""
         c = (np.arange(self.state_cells) + 0.5) * self.cell_size_m
