@@ -27,6 +27,8 @@ unit of predicted probability outside the preferred cell costs about
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 from scipy.special import ndtr
 
@@ -161,6 +163,16 @@ def transition_matrices(shift_cells: np.ndarray, sigma_cells: np.ndarray, n: int
     return np.diff(cdf, axis=-2)
 
 
+_TABLES: "OrderedDict[tuple, tuple]" = OrderedDict()  # widths -> (cdfT, edgeT, memo), most recent last
+_TABLES_MAX = 32
+
+
+def _remember(key: tuple, table: "TransitionTable") -> None:
+    _TABLES[key] = (table._cdfT, table._edgeT, table.memo)
+    while len(_TABLES) > _TABLES_MAX:
+        _TABLES.popitem(last=False)
+
+
 class TransitionTable:
     """Applies many 1-D ``B`` matrices without building them (cells-first layout: states are (n, P)).
 
@@ -178,7 +190,16 @@ class TransitionTable:
         sigma = np.maximum(np.asarray(sigma_cells, dtype=float).ravel(), SIGMA_FLOOR_CELLS)
         self.n = n
         self.values, self.group = np.unique(sigma, return_inverse=True)
-        self._cdfT = self._edgeT = None
+        # The tables depend only on the widths: reuse them across calls (same robots, same path or not).
+        self._key = (n, self.values.tobytes())
+        cached = _TABLES.get(self._key)
+        self._cdfT, self._edgeT, self.memo = cached if cached else (None, None, {})
+        if cached is None:
+            _remember(self._key, self)
+
+    def _store(self) -> None:
+        if self._key in _TABLES:
+            _TABLES[self._key] = (self._cdfT, self._edgeT, self.memo)
 
     @property
     def cdfT(self) -> np.ndarray:
@@ -188,6 +209,7 @@ class TransitionTable:
             x = np.arange(-(n - 1), 2 * n - 1)  # shifted source positions, index x + n - 1
             j = np.arange(1, n)
             self._cdfT = ndtr((j[:, None] - x[None, :] - 0.5)[None] / self.values[:, None, None])
+            self._store()
         return self._cdfT
 
     @property
@@ -198,6 +220,7 @@ class TransitionTable:
             e = np.arange(2 - n, 2 * n - 1)
             i = np.arange(n)
             self._edgeT = ndtr((e[:, None] - i[None, :] - 0.5)[None] / self.values[:, None, None])
+            self._store()
         return self._edgeT
 
     def column(self, cell: np.ndarray, group: np.ndarray) -> np.ndarray:
@@ -311,10 +334,14 @@ def rollout(
         group_step = table.group[Q * W :]
 
     # eq. 7 for every (width, start cell, start observation) at once, then one gather (o_1 one-hot: Aᵀo = row of A)
-    D_all = cells_from_cdf(np.moveaxis(table.edgeT[:, n - 1 : 2 * n - 2, :], 1, 0), 1.0)  # (n, G, n_cells)
-    init = squash(D_all.transpose(1, 2, 0)[:, :, None, :] * A[None, None, :, :])  # (G, cell, obs, n)
-    total = init.sum(axis=-1, keepdims=True)  # 0 only for a cell outside its observation cell (never gathered)
-    init = np.divide(init, total, out=np.zeros_like(init), where=total > 0)
+    memo_key = ("init", mode, A.shape, A.tobytes())
+    init = table.memo.get(memo_key)
+    if init is None:
+        D_all = cells_from_cdf(np.moveaxis(table.edgeT[:, n - 1 : 2 * n - 2, :], 1, 0), 1.0)  # (n, G, n_cells)
+        init = squash(D_all.transpose(1, 2, 0)[:, :, None, :] * A[None, None, :, :])  # (G, cell, obs, n)
+        total = init.sum(axis=-1, keepdims=True)  # 0 only for a cell outside its observation cell (never gathered)
+        init = np.divide(init, total, out=np.zeros_like(init), where=total > 0)
+        table.memo[memo_key] = init
     s1 = init[group_start, start_cell.ravel(), start_obs.ravel()].T  # (n, Q*W)
 
     if noise == "constant":

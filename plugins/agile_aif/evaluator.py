@@ -209,6 +209,9 @@ class AifEvaluator:
         parts = [
             self._compute_block(win, real[a : a + block], dxs[a : a + block], beliefs) for a in range(0, R, block)
         ]
+        if len(parts) == 1:
+            G, risk, amb, marginals = parts[0]
+            return idx, win, (G, risk, amb, marginals, dxs)
         G, risk, amb = (np.concatenate([p[k] for p in parts]) for k in range(3))
         marginals = None
         if beliefs:
