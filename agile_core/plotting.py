@@ -29,26 +29,12 @@ def step_scores(run) -> dict[str, np.ndarray]:
 
 
 def step_beliefs(run) -> dict[str, np.ndarray]:
-    """{robot: (n_planes, n_steps - 1, N, N)} the state belief after each policy step.
-
-    Where sliding windows overlap, the first window that covers a step shows it.
-    """
+    """{robot: (n_planes, n_steps - 1, N, N)} the state belief at the end of each policy step; {} if none."""
     d = aif_details(run)
     if d is None or d.belief is None:
         return {}
-    n_steps = d.G_step.shape[-1]
-    w_of, l_of = np.full(n_steps, -1), np.full(n_steps, -1)
-    for w, l in zip(*np.nonzero(d.policy_step >= 0)):
-        k = d.policy_step[w, l]
-        if w_of[k] < 0:
-            w_of[k], l_of[k] = w, l
-    ok = w_of >= 0
-    out = {}
-    for i, name in enumerate(d.robots):
-        grids = np.zeros((2, n_steps, d.state_cells, d.state_cells))
-        grids[:, ok] = d.belief[i][:, w_of[ok], l_of[ok] + 1]
-        out[name] = grids
-    return out
+    grids = d.step_beliefs()  # (R, 2, n-1, N, N)
+    return {name: grids[i] for i, name in enumerate(d.robots)}
 
 
 def plot_runs(runs: Sequence, path: Path) -> None:
