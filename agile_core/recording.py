@@ -53,7 +53,7 @@ def _robot_visuals(model):
 
 
 def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
-    """Write ``runs`` (``agile_core.allocate.TaskRun``) to ``path`` (.rrd), atomically."""
+    """Write ``runs`` (``agile_core.pipeline.TaskRun``) to ``path`` (.rrd), atomically."""
     import rerun as rr
 
     path = Path(path)
