@@ -120,3 +120,13 @@ def test_bad_options():
         ThresholdEvaluator(threshold=1.0, inner="threshold")
     with pytest.raises(ConfigError, match="no step_scores"):
         ThresholdEvaluator(threshold=1.0, inner=object())
+
+
+def test_scores_and_steps_equal_the_separate_calls():
+    nominal = peg_path(1.0)
+    cands = paper_candidates(len(nominal))
+    for ev in (AifEvaluator(), BaselineEvaluator()):
+        scores, steps = ev.scores_and_steps(nominal, cands)
+        assert [s.model_dump() for s in scores] == [s.model_dump() for s in ev.evaluate(nominal, cands)]
+        for a, b in zip(steps.values, ev.step_scores(nominal, cands).values):
+            np.testing.assert_array_equal(a, b)

@@ -353,7 +353,14 @@ class AifEvaluator:
 
     def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> list[Score]:
         """One Score per candidate (same order): score = G (eq. 10), probability = σ(−G) (eq. 11)."""
-        idx, win, res = self._compute(nominal_world, candidates)
+        return self._scores(nominal_world, candidates, *self._compute(nominal_world, candidates))
+
+    def scores_and_steps(self, nominal_world: NominalPath, candidates: Sequence[Candidate]):
+        """``(evaluate(...), step_scores(...))`` from one computation (the threshold evaluator needs both)."""
+        res = self._compute(nominal_world, candidates)
+        return self._scores(nominal_world, candidates, *res), self._steps(*res, len(candidates))
+
+    def _scores(self, nominal_world, candidates, idx, win, res) -> list[Score]:
         out: list[Score | None] = [None] * len(candidates)
         if res is not None:
             G, risk, amb, _, dxs = res
@@ -414,8 +421,10 @@ class AifEvaluator:
 
     def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> "StepScores":
         """Per-step G of every feasible robot, for the threshold evaluator."""
-        idx, win, res = self._compute(nominal_world, candidates)
-        values: list[np.ndarray | None] = [None] * len(candidates)
+        return self._steps(*self._compute(nominal_world, candidates), len(candidates))
+
+    def _steps(self, idx, win, res, n_candidates: int) -> "StepScores":
+        values: list[np.ndarray | None] = [None] * n_candidates
         if res is not None:
             for r, i in enumerate(idx):
                 values[i] = res[0][r]  # (2, T) in time order

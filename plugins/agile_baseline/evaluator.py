@@ -73,6 +73,10 @@ class BaselineEvaluator:
             )
         return scores
 
+    def scores_and_steps(self, nominal_world: NominalPath, candidates: Sequence[Candidate]):
+        """``(evaluate(...), step_scores(...))``."""
+        return self.evaluate(nominal_world, candidates), self.step_scores(nominal_world, candidates)
+
     def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> StepScores:
         """Displacement (mm) at the end of every step, for the threshold evaluator."""
         n = len(nominal_world)

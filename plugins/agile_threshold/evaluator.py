@@ -96,8 +96,11 @@ class ThresholdEvaluator:
 
     def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> list[Score]:
         """The inner evaluator's Scores, with over-threshold robots turned unsuitable (σ(−G) over the rest)."""
-        scores = self.inner.evaluate(nominal_world, candidates)
-        steps = self.inner.step_scores(nominal_world, candidates)
+        if hasattr(self.inner, "scores_and_steps"):
+            scores, steps = self.inner.scores_and_steps(nominal_world, candidates)
+        else:
+            scores = self.inner.evaluate(nominal_world, candidates)
+            steps = self.inner.step_scores(nominal_world, candidates)
         thr = self.calibrated_threshold(nominal_world)
         out: list[Score] = []
         for sc, vals in zip(scores, steps.values):
