@@ -140,7 +140,7 @@ class EnvSettings(_Strict):
 class PPOSettings(_Strict):
     """PPO hyper-parameters (all overridable on the ``agile learn`` command line)."""
 
-    frames: int = Field(gt=0, description="total environment steps")
+    frames: int = Field(ge=0, description="total environment steps (0 with --resume: only rewrite the nominal path)")
     n_envs: int = Field(default=256, gt=0)
     frames_per_batch: int = Field(default=16384, gt=0)
     epochs: int = Field(default=4, gt=0)
@@ -189,23 +189,26 @@ def load_task_spec(path: Path) -> TaskSpec:
         return TaskSpec.model_validate(raw)
     except ValidationError as exc:
         err = exc.errors()[0]
-        where = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        loc = list(err["loc"])
+        model: type[BaseModel] = TaskSpec
+        if loc[:1] == ["geometry"] and len(loc) > 1 and loc[1] in _GEOMETRIES:
+            model = _GEOMETRIES[loc.pop(1)]  # the union's tag is not a field the user wrote
+        where = ".".join(str(p) for p in loc) or "(top level)"
         if err["type"] == "extra_forbidden":
-            fields = ", ".join(_fields_at(err["loc"][:-1]))
+            fields = ", ".join(_fields_at(model, loc[1:-1] if model is not TaskSpec else loc[:-1]))
             raise ConfigError(f"{path}: unknown field '{where}'; valid fields here: {fields}") from None
         raise ConfigError(f"{path}: {where}: {err['msg']}") from None
 
 
-def _fields_at(loc) -> list[str]:
-    """Field names valid at a location (for the unknown-field message)."""
-    model: type[BaseModel] = TaskSpec
+_GEOMETRIES = {m.model_fields["kind"].annotation.__args__[0]: m for m in (PegInHoleGeometry, ScrewGeometry, ConnectorGeometry)}
+
+
+def _fields_at(model: type[BaseModel], loc) -> list[str]:
+    """Field names valid at a location below ``model`` (for the unknown-field message)."""
     for part in loc:
         field = model.model_fields.get(str(part))
-        if field is None:
-            break
-        ann = field.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            model = ann
-        else:
+        ann = field.annotation if field is not None else None
+        if not (isinstance(ann, type) and issubclass(ann, BaseModel)):
             return []
+        model = ann
     return list(model.model_fields)

@@ -106,30 +106,33 @@ def main() -> None:
 
     t_env, _ = timed(env_steps, args.repeats)
 
-    env = AssemblyEnv(task, N, seed=0)
-    _, actor, _ = build_modules(env.core.obs_dim, env.core.action_dim, task.spec.ppo)
     from torchrl.collectors import Collector
 
-    fpb = 16 * N
-    batches = 8
-    collector = Collector(env, actor, frames_per_batch=fpb, total_frames=fpb * (batches + 1),
-                          auto_register_policy_transforms=False)
-    it = iter(collector)
-    next(it)  # warm-up batch
-    times = []
-    for _ in range(batches):
-        t0 = time.perf_counter()
-        next(it)
-        times.append(time.perf_counter() - t0)
-    collector.shutdown()
-    collector_fps = fpb / statistics.median(times)
+    def collector_fps(n_envs: int) -> float:
+        env = AssemblyEnv(task, n_envs, seed=0)
+        _, actor, _ = build_modules(env.core.obs_dim, env.core.action_dim, task.spec.ppo)
+        fpb = 16 * n_envs
+        collector = Collector(env, actor, frames_per_batch=fpb, total_frames=fpb * (args.repeats + 1),
+                              auto_register_policy_transforms=False)
+        it = iter(collector)
+        next(it)  # warm-up batch
+        times = []
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            next(it)
+            times.append(time.perf_counter() - t0)
+        collector.shutdown()
+        return fpb / statistics.median(times)
+
+    fps = {n: collector_fps(n) for n in (N, 4 * N)}
 
     ours, peer = k / t_ours, k / t_peer
     print(f"task {task.name}: {k} poses ({inside:.0%} inside the part)")
     print(f"batched collision check : {ours:12,.0f} poses/s")
     print(f"per-pose MuJoCo loop    : {peer:12,.0f} poses/s")
     print(f"KinematicBatch.step     : {len(acts) * N / t_env:12,.0f} env steps/s (scripted actions)")
-    print(f"Collector (env + actor) : {collector_fps:12,.0f} env steps/s (untrained stochastic actor)")
+    for n, f in fps.items():
+        print(f"Collector, {n:4d} envs   : {f:12,.0f} env steps/s (env + untrained stochastic actor)")
     print(json.dumps({
         "bench": "env_collision",
         "ours": round(ours),
@@ -138,7 +141,8 @@ def main() -> None:
         "ratio": round(ours / peer, 2),
         "better": "higher",
         "notes": (f"{task.name}, {N} copies per MjModel vs one mj_kinematics+mj_collision per pose; "
-                  f"env step {len(acts) * N / t_env:,.0f}/s, collector {collector_fps:,.0f} frames/s; "
+                  f"env step {len(acts) * N / t_env:,.0f}/s, collector {fps[N]:,.0f} frames/s ({N} envs), "
+                  f"{fps[4 * N]:,.0f} ({4 * N} envs); "
                   "2 shared cores, medians of repeats"),
     }))
 

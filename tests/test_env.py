@@ -71,21 +71,21 @@ def test_screw_thread_couples_rotation_and_forbids_pulling_out(screw):
     w = KinematicBatch(screw, 3, seed=0)
     b = w.deadband
     a = screw.assembled_pos_m
-    # 120 deg unscrewing advances pitch/3; a pure pull in the thread strips it (blocked);
+    # A full turn unscrews one pitch; a pure pull in the thread strips it (blocked);
     # pulling while turning is just as bad.
-    act = np.array([[0, 0, 0, full(1.0, b)], [0, 0, full(0.5, b), 0], [0, 0, full(0.5, b), full(1.0, b)]])
+    act = np.array([[0, 0, 0, 1.0], [0, 0, full(0.5, b), 0], [0, 0, full(0.5, b), 1.0]])
     out = w.step(act)
     np.testing.assert_array_equal(out["blocked"], [False, True, True])
-    np.testing.assert_allclose(w.pos_m[0], a + [0, 0, 1.25e-3 / 3])
-    np.testing.assert_allclose(w.psi_rad[0], np.deg2rad(120))
-    np.testing.assert_allclose(w.quats_wxyz()[0], [np.cos(np.pi / 3), 0, 0, np.sin(np.pi / 3)])
+    np.testing.assert_allclose(w.pos_m[0], a + [0, 0, 1.25e-3])
+    np.testing.assert_allclose(w.psi_rad[0], 2 * np.pi)
+    np.testing.assert_allclose(w.quats_wxyz()[0], [-1, 0, 0, 0], atol=1e-12)
     # Screwing in further drives the head into the part: MuJoCo blocks it.
     w2 = KinematicBatch(screw, 1, seed=0)
-    assert w2.step(np.array([[0, 0, 0, -full(1.0, b)]]))["blocked"][0]
+    assert w2.step(np.array([[0, 0, 0, -1.0]]))["blocked"][0]
     # 6.4 turns (8 mm / 1.25 mm) free the screw; then it may move straight up.
-    n_turn_steps = int(np.ceil(8.0 / (1.25 / 3)))
+    n_turn_steps = int(np.ceil(8.0 / 1.25))
     for _ in range(n_turn_steps):
-        assert not w2.step(np.array([[0, 0, 0, full(1.0, b)]]))["blocked"][0]
+        assert not w2.step(np.array([[0, 0, 0, 1.0]]))["blocked"][0]
     assert w2.pos_m[0, 2] >= 0.0
     assert not w2.step(np.array([[0, 0, full(1.0, b), 0]]))["blocked"][0]
 
@@ -106,3 +106,12 @@ def test_torchrl_env_specs_and_partial_reset(peg):
     env.reset(TensorDict({"_reset": mask}, batch_size=[8]))
     np.testing.assert_allclose(env.core.pos_m[3], peg.assembled_pos_m)
     np.testing.assert_allclose(env.core.pos_m[2], peg.assembled_pos_m + [0, 0, 3e-3])
+
+
+def test_screw_observation_carries_thread_engagement(screw):
+    w = KinematicBatch(screw, 2, seed=0)
+    w.pos_m[1] = [0.0, 0.0, 1e-3]
+    obs = w.observation()
+    assert obs.shape == (2, 7)
+    np.testing.assert_array_equal(obs[:, 6], [1.0, 0.0])
+    np.testing.assert_allclose(obs[:, :3], w.pos_m / 0.01, rtol=1e-6)

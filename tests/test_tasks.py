@@ -145,3 +145,9 @@ def test_bad_yaml_and_schema_cli(tmp_path, cli):
         load_task_spec(p)
     r = cli("schema", "task")
     assert r.exit_code == 0 and '"goal_cloud"' in r.output and '"additionalProperties": false' in r.output
+
+
+def test_unknown_geometry_field_names_the_geometry_fields(tmp_path):
+    t = _task_copy(tmp_path, "peg_in_hole", lambda r: r["geometry"].update(chamfer_mm=1.0))
+    with pytest.raises(ConfigError, match=r"unknown field 'geometry.chamfer_mm'; valid fields here: kind, peg_diameter_mm"):
+        t.spec

@@ -75,6 +75,13 @@ def register(app: typer.Typer) -> None:
         out_dir = out or Path("out") / "learn" / task.name
         if not resume and (out_dir / "checkpoint.pt").exists():
             raise UsageError(f"{out_dir / 'checkpoint.pt'} exists; pass --resume to continue it or choose another --out")
+        if resume:
+            from agile_core.errors import ConfigError
+            from agile_core.learning.ppo import load_checkpoint
+
+            if not (out_dir / "checkpoint.pt").is_file():
+                raise ConfigError(f"{out_dir / 'checkpoint.pt'}: no checkpoint to resume from; run without --resume first")
+            load_checkpoint(out_dir / "checkpoint.pt", task.name)  # a corrupt file fails here, before any output
 
         progress = Progress(
             TextColumn(f"[bold]{task.name}"),

@@ -9,7 +9,7 @@ object stays and the step costs ``r_c = -10``.
 Action ``u`` in [-1, 1]^k maps to a displacement ``max_step * s(u)`` with a
 joystick-like dead band ``s(u) = sign(u) max(0, |u| - b) / (1 - b)``: a
 policy holds an axis exactly still inside a 0.1 mm fit while exploring the
-others, and moves linearly (full speed at |u| = 1) outside the band. Screwing adds ``u[3]`` -> rotation about z;
+others, and moves linearly (full speed at |u| = 1) outside the band. Screwing adds ``u[3]`` -> rotation ``max_rotation * u[3]`` about z (no dead band);
 while the thread is engaged (tip below the part's top face) the axial motion
 is the helical advance ``pitch * dpsi / 2pi`` and any commanded axial
 displacement beyond the thread tolerance — pulling the screw out of the
@@ -109,7 +109,7 @@ class KinematicBatch:
         self.thread_tol_m = getattr(task, "thread_tolerance_m", 0.0)
         self.unscrew_sign = getattr(task, "unscrew_sign", 1.0)
         self.action_dim = 4 if self.pitch_m else 3
-        self.obs_dim = 6
+        self.obs_dim = 7 if self.pitch_m else 6
         self.pos_m = np.zeros((n, 3))
         self.psi_rad = np.zeros(n)  # rotation about the part z axis
         self.goal_m = np.zeros((n, 3))
@@ -142,16 +142,34 @@ class KinematicBatch:
         q[:, 3] = np.sin(psi / 2)
         return q
 
+    def engaged(self) -> np.ndarray:
+        """(n,) bool: the screw's thread is still in the tapped hole (tip below the top face)."""
+        return self.pos_m[:, 2] < 0.0
+
     def observation(self) -> np.ndarray:
-        """(n, 6) float32: tip position and goal offset, part frame, in cm."""
-        return (np.concatenate([self.pos_m, self.goal_m - self.pos_m], axis=1) / OBS_SCALE_M).astype(np.float32)
+        """(n, obs_dim) float32: tip position and goal offset, part frame, in cm.
+
+        Screwing adds the thread engagement (1 engaged, 0 free): where the
+        thread ends, axial motion switches from forbidden to free, a step the
+        position alone shows only at the 0.01 mm scale.
+        """
+        parts = [self.pos_m / OBS_SCALE_M, (self.goal_m - self.pos_m) / OBS_SCALE_M]
+        if self.pitch_m:
+            parts.append(self.engaged()[:, None].astype(float))
+        return np.concatenate(parts, axis=1).astype(np.float32)
 
     # -- dynamics ------------------------------------------------------------
     def shape_action(self, action: np.ndarray) -> np.ndarray:
-        """(n, k) policy output in [-1, 1] -> (n, k) fraction of the per-step bound (dead band removed)."""
+        """(n, k) policy output in [-1, 1] -> (n, k) fraction of the per-step bound.
+
+        Translations have the dead band; the rotation (screwing) is linear, as
+        no fit needs it held still and a slow turn must still turn.
+        """
         u = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
         b = self.deadband
-        return np.sign(u) * np.clip((np.abs(u) - b) / (1.0 - b), 0.0, 1.0)
+        out = u.copy()
+        out[:, :3] = np.sign(u[:, :3]) * np.clip((np.abs(u[:, :3]) - b) / (1.0 - b), 0.0, 1.0)
+        return out
 
     def propose(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Target pose of each episode for ``action`` (n, k), and the thread violations (n,) bool."""
@@ -164,7 +182,7 @@ class KinematicBatch:
         violation = np.zeros(self.n, dtype=bool)
         if self.pitch_m:
             new_psi = self.psi_rad + self.max_rot_rad * u[:, 3]
-            engaged = self.pos_m[:, 2] < 0.0  # some thread below the top face
+            engaged = self.engaged()
             # On the helix the rotation alone sets the height; a commanded axial
             # move on top of it would strip the thread.
             helix_z = self.assembled_pos_m[2] + self.unscrew_sign * self.pitch_m * new_psi / (2 * np.pi)

@@ -81,6 +81,14 @@ def save_policy(path: Path, task: str, net: GaussianPolicyNet, frames: int) -> N
     atomic_torch_save(policy_payload(task, net, frames), path)
 
 
+def _reason(exc: BaseException) -> str:
+    """A short reason for a failed torch.load: torch's own text is a multi-line essay."""
+    text = str(exc)
+    if "Weights only load failed" in text:
+        return "not a torch file, truncated, or it contains pickled code"
+    return f"{type(exc).__name__}: {text.strip().splitlines()[0][:120]}" if text.strip() else type(exc).__name__
+
+
 def load_torch_file(path: Path, what: str) -> dict:
     """``torch.load(weights_only=True)`` with one-line errors naming the file."""
     path = Path(path)
@@ -89,8 +97,7 @@ def load_torch_file(path: Path, what: str) -> dict:
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - corrupt, truncated or not a torch file
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(f"{path}: corrupt or unreadable {what} ({first[:160]})") from None
+        raise ConfigError(f"{path}: corrupt or unreadable {what} ({_reason(exc)})") from None
     if not isinstance(obj, dict) or obj.get("format") != FORMAT:
         raise ConfigError(f"{path}: not an agile {what} (missing format '{FORMAT}')")
     return obj

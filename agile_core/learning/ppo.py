@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 import torch
 from tensordict.nn import TensorDictModule
 from torchrl.collectors import Collector
@@ -28,6 +27,7 @@ from agile_core.errors import ConfigError
 from agile_core.learning.env import AssemblyEnv
 from agile_core.learning.policy import (
     GaussianPolicyNet,
+    _reason,
     atomic_torch_save,
     file_sha256,
     mlp,
@@ -47,7 +47,6 @@ class TrainResult:
     wall_s: float
     history: list[dict] = field(default_factory=list)  # one row per batch
     out_dir: Path | None = None
-    final: dict | None = None  # deterministic evaluation at the end
     nominal_error: str | None = None  # why no nominal path was written (policy not good enough yet)
 
 
@@ -92,8 +91,7 @@ def _load_ckpt(path: Path) -> dict:
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        raise ConfigError(f"{path}: corrupt or unreadable checkpoint ({first[:160]})") from None
+        raise ConfigError(f"{path}: corrupt or unreadable checkpoint ({_reason(exc)})") from None
     if not isinstance(obj, dict) or obj.get("format") != "agile-checkpoint-1":
         raise ConfigError(f"{path}: not an agile checkpoint (missing format 'agile-checkpoint-1')")
     return obj
@@ -245,6 +243,3 @@ def first_reaching(history: list[dict], success: float = 0.95, collision: float 
             return row
     return None
 
-
-def summarize(history: list[dict]) -> dict:
-    return {k: float(np.mean([r[k] for r in history[-3:] if k in r])) for k in ("reward", "success_rate")} if history else {}

@@ -6,6 +6,7 @@ import numpy as np
 import torch
 
 from agile_core.interfaces import NominalPath
+from agile_core.learning.collision import BatchCollider
 from agile_core.learning.kinematic import KinematicBatch
 from agile_core.learning.policy import GaussianPolicyNet
 
@@ -81,8 +82,78 @@ def nominal_from_rollout(task, net: GaussianPolicyNet, policy_sha256: str, goal_
     keep = np.ones(len(pos), dtype=bool)
     keep[1:] = (np.linalg.norm(np.diff(pos, axis=0), axis=1) > 0) | (np.abs(np.diff(psi)) > 0)
     pos, psi = pos[keep][::-1].copy(), psi[keep][::-1].copy()
+    pos, psi = make_segments_free(task, pos, psi)
+    pos, psi, t_s = subdivide_rotations(pos, psi, task.spec.env.step_time_s)
     quats = np.zeros((len(psi), 4))
     quats[:, 0], quats[:, 3] = np.cos(psi / 2), np.sin(psi / 2)
-    dt = task.spec.env.step_time_s
-    return NominalPath(task=task.name, policy_sha256=policy_sha256, t_s=np.arange(len(pos)) * dt,
+    return NominalPath(task=task.name, policy_sha256=policy_sha256, t_s=t_s,
                        positions_m=pos, quats_wxyz=quats, frame="part")
+
+
+MAX_ROTATION_PER_POINT_RAD = np.deg2rad(30.0)
+SEGMENT_RESOLUTION_M = 2e-5  # 0.02 mm between checks along a segment
+
+
+def _quats(psi: np.ndarray) -> np.ndarray:
+    q = np.zeros((len(psi), 4))
+    q[:, 0], q[:, 3] = np.cos(psi / 2), np.sin(psi / 2)
+    return q
+
+
+def segment_penetration_m(collider: BatchCollider, a_m, b_m, psi_a: float, psi_b: float) -> float:
+    """Deepest MuJoCo penetration (m, <= 0) along the straight segment a -> b, sampled every 0.02 mm."""
+    k = max(2, int(np.ceil(np.linalg.norm(np.asarray(b_m) - a_m) / SEGMENT_RESOLUTION_M)) + 1)
+    f = np.linspace(0.0, 1.0, k)[:, None]
+    pts = a_m + f * (np.asarray(b_m) - a_m)
+    return float(collider.min_distance_m(pts, _quats(psi_a + f[:, 0] * (psi_b - psi_a))).min())
+
+
+def make_segments_free(task, pos_m: np.ndarray, psi_rad: np.ndarray):
+    """Make every straight segment between path points collision-free, not only the points.
+
+    The environment checks the pose at the end of each step (like the
+    paper's simulator), so a diagonal step may cut a corner of the part
+    between two free poses. Such a segment is replaced by an L-shaped pair
+    (lateral then axial, or axial then lateral), whichever is free. Raises
+    RuntimeError if neither is.
+    """
+    tol = task.spec.env.collision_tolerance_mm * 1e-3
+    collider = BatchCollider(task.geoms(), 256, task.name)
+    out_p, out_a = [pos_m[0]], [psi_rad[0]]
+    for i in range(1, len(pos_m)):
+        a, b, pa, pb = pos_m[i - 1], pos_m[i], psi_rad[i - 1], psi_rad[i]
+        if segment_penetration_m(collider, a, b, pa, pb) >= -tol:
+            out_p.append(b)
+            out_a.append(pb)
+            continue
+        for corner in (np.array([b[0], b[1], a[2]]), np.array([a[0], a[1], b[2]])):
+            pm = (pa + pb) / 2
+            if (segment_penetration_m(collider, a, corner, pa, pm) >= -tol
+                    and segment_penetration_m(collider, corner, b, pm, pb) >= -tol):
+                out_p += [corner, b]
+                out_a += [pm, pb]
+                break
+        else:
+            raise RuntimeError(
+                f"task '{task.name}': path segment {np.round(a * 1e3, 3).tolist()} -> "
+                f"{np.round(b * 1e3, 3).tolist()} mm cuts through the part and cannot be straightened"
+            )
+    return np.array(out_p), np.array(out_a)
+
+
+def subdivide_rotations(pos_m: np.ndarray, psi_rad: np.ndarray, step_time_s: float):
+    """Split steps that turn more than 30 deg into equal sub-steps (linear in position and angle).
+
+    A quaternion only encodes the angle modulo 2 pi and slerp takes the short
+    way, so a path with half-turn steps would lose the direction of turning;
+    inside the thread the sub-points lie exactly on the helix (height is
+    linear in the angle). Returns positions (m, 3), angles (m,), times (m,).
+    """
+    out_p, out_a, out_t = [pos_m[:1]], [psi_rad[:1]], [np.zeros(1)]
+    for i in range(1, len(pos_m)):
+        k = max(1, int(np.ceil(abs(psi_rad[i] - psi_rad[i - 1]) / MAX_ROTATION_PER_POINT_RAD - 1e-9)))
+        f = (np.arange(1, k + 1) / k)[:, None]
+        out_p.append(pos_m[i - 1] + f * (pos_m[i] - pos_m[i - 1]))
+        out_a.append(psi_rad[i - 1] + f[:, 0] * (psi_rad[i] - psi_rad[i - 1]))
+        out_t.append((i - 1 + f[:, 0]) * step_time_s)
+    return np.concatenate(out_p), np.concatenate(out_a), np.concatenate(out_t)

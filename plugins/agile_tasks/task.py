@@ -134,6 +134,6 @@ class AssemblyTask:
         if self.policy_path.is_file() and file_sha256(self.policy_path) != path.policy_sha256:
             raise ConfigError(
                 f"{self.nominal_file}: stale nominal path (policy sha256 differs from {self.policy_path}); "
-                f"regenerate with `agile learn {self.name} --resume --frames 0`"
+                f"regenerate with `agile learn {self.name} --resume --frames 0 --install`"
             )
         return path

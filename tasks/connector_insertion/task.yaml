@@ -23,7 +23,7 @@ env:
   goal_tolerance_mm: 2.0
   distance_unit_mm: 10.0
 ppo:
-  frames: 2500000
+  frames: 6000000
   n_envs: 256
   frames_per_batch: 16384
   minibatch_size: 2048

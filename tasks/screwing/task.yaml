@@ -16,14 +16,14 @@ goal_cloud:
   center_mm: [0.0, 0.0, 40.0]
   half_extent_mm: [15.0, 15.0, 8.0]
 env:
-  max_step_mm: 3.0
-  max_rotation_deg: 120.0
+  max_step_mm: 2.0
+  max_rotation_deg: 360.0
   max_steps: 100
   collision_tolerance_mm: 0.02
   goal_tolerance_mm: 2.0
   distance_unit_mm: 10.0
 ppo:
-  frames: 2500000
+  frames: 4000000
   n_envs: 256
   frames_per_batch: 16384
   minibatch_size: 2048

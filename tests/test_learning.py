@@ -1,0 +1,139 @@
+"""PPO, checkpoints, policy files, nominal paths and the shipped policies."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from agile_core.errors import ConfigError
+from agile_core.geometry import pose_to_matrix
+from agile_core.learning.collision import BatchCollider
+from agile_core.learning.kinematic import goal_cloud_box_m
+from agile_core.learning.policy import load_policy
+from agile_core.learning.ppo import train
+from agile_core.learning.rollout import nominal_from_rollout, run_episodes
+from agile_tasks.task import AssemblyTask, file_sha256
+
+PROJECT = Path(__file__).resolve().parents[1]
+TASKS = ["peg_in_hole", "screwing", "connector_insertion"]
+
+
+def task(name: str) -> AssemblyTask:
+    return AssemblyTask(PROJECT / "tasks" / name)
+
+
+def small(t: AssemblyTask, **kw):
+    base = dict(n_envs=64, frames_per_batch=2048, minibatch_size=512, epochs=4)
+    return t.spec.ppo.model_copy(update={**base, **kw})
+
+
+def test_short_ppo_run_improves_return(tmp_path):
+    t = task("peg_in_hole")
+    res = train(t, small(t, frames=16 * 2048), tmp_path, seed=0, eval_every=0, write_nominal=False)
+    rewards = [r["reward"] for r in res.history]
+    blocked = [r["blocked_rate"] for r in res.history]
+    # The policy learns to leave the 0.1 mm fit without hitting the wall: fewer blocked
+    # moves (-10 each) and a higher mean reward per step.
+    assert np.mean(rewards[-3:]) > np.mean(rewards[:3]) + 1.0, rewards
+    assert np.mean(blocked[-3:]) < 0.6 * np.mean(blocked[:3]), blocked
+
+
+def _csv_steps(path: Path) -> list[int]:
+    with open(path) as f:
+        return [int(float(row[0])) for row in csv.reader(f)]
+
+
+def test_checkpoint_resume_continues_frame_count(tmp_path):
+    t = task("connector_insertion")
+    first = train(t, small(t, frames=2 * 2048), tmp_path, seed=1, eval_every=0, write_nominal=False)
+    assert first.frames == 4096
+    ck = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert ck["frames"] == 4096 and ck["task"] == t.name
+    again = train(t, small(t, frames=4 * 2048), tmp_path, seed=1, resume=True, eval_every=0, write_nominal=False)
+    assert again.frames == 8192
+    assert [r["frames"] for r in again.history] == [6144, 8192]
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=True)["frames"] == 8192
+    assert _csv_steps(tmp_path / "logs" / "scalars" / "reward.csv") == [2048, 4096, 6144, 8192]
+    assert load_policy(tmp_path / "policy.pt", t.name).act_dim == 3
+
+
+def test_corrupt_checkpoint_and_foreign_policy_are_one_line_errors(tmp_path, cli):
+    t = task("peg_in_hole")
+    ck = tmp_path / "checkpoint.pt"
+    ck.write_bytes(b"not a checkpoint")
+    with pytest.raises(ConfigError) as e:
+        train(t, small(t, frames=2048), tmp_path, resume=True, eval_every=0)
+    assert str(ck) in str(e.value) and "corrupt" in str(e.value) and "\n" not in str(e.value)
+    r = cli("learn", "peg_in_hole", "--out", str(tmp_path), "--resume", "--frames", "2048")
+    assert r.exit_code == 1 and r.output.count("\n") == 1 and str(ck) in r.output
+    assert ck.read_bytes() == b"not a checkpoint"  # nothing overwritten
+    assert not (tmp_path / "policy.pt").exists()
+
+    foreign = task("peg_in_hole").policy_path
+    before = file_sha256(foreign)
+    r = cli("check-policy", "screwing", "--policy", str(foreign))
+    assert r.exit_code == 1 and "trained for task 'peg_in_hole', not 'screwing'" in r.output
+    assert r.output.count("\n") == 1 and file_sha256(foreign) == before
+    r = cli("check-policy", "screwing", "--policy", str(ck))
+    assert r.exit_code == 1 and "corrupt" in r.output and r.output.count("\n") == 1
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_shipped_policy_reaches_goals_without_collision(name):
+    t = task(name)
+    net = load_policy(t.policy_path, name)  # weights_only=True inside
+    r = run_episodes(t, net, 32, seed=123)
+    assert r["success"].all() and not r["collided"].any()
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_shipped_nominal_path_is_reversed_rollout_and_collision_free(name):
+    t = task(name)
+    path = t.nominal_path()
+    assert path.frame == "part" and path.task == name and path.policy_sha256 == file_sha256(t.policy_path)
+    np.testing.assert_allclose(path.positions_m[-1], t.assembled_pos_m, atol=1e-12)  # ends assembled
+    lo, hi = goal_cloud_box_m(t)
+    center = (lo + hi) / 2
+    assert np.linalg.norm(path.positions_m[0] - center) < t.spec.env.goal_tolerance_mm * 1e-3
+    assert np.all(np.diff(path.t_s) > 0) and np.diff(path.t_s).max() <= t.spec.env.step_time_s + 1e-12
+    # Quaternions are unambiguous: no point turns more than 30 deg from the previous one.
+    dots = np.abs(np.sum(path.quats_wxyz[1:] * path.quats_wxyz[:-1], axis=1))
+    assert np.all(2 * np.arccos(np.clip(dots, -1, 1)) <= np.deg2rad(30) + 1e-9)
+    # Regenerating from the shipped policy gives the same path (deterministic rollout).
+    again = nominal_from_rollout(t, load_policy(t.policy_path, name), path.policy_sha256)
+    np.testing.assert_allclose(again.positions_m, path.positions_m)
+    # Collision-free along the whole path, also between the points (50 samples per segment).
+    s = np.linspace(0.0, 1.0, 50)[None, :, None]
+    pos = (path.positions_m[:-1, None] + s * np.diff(path.positions_m, axis=0)[:, None]).reshape(-1, 3)
+    quat = np.repeat(path.quats_wxyz[:-1], 50, axis=0)  # the bodies are round where they turn
+    d = BatchCollider(t.geoms(), len(pos)).min_distance_m(pos, quat)
+    assert d.min() > -t.spec.env.collision_tolerance_mm * 1e-3
+
+
+def test_nominal_path_transformed_to_a_measured_part_pose():
+    t = task("connector_insertion")
+    path = t.nominal_path()
+    T_world_part = pose_to_matrix([0.4, -0.2, 0.1], [0.0, 0.0, 30.0])
+    w = path.transformed(T_world_part)
+    assert w.frame == "world" and len(w) == len(path)
+    np.testing.assert_allclose(w.poses(), T_world_part @ path.poses(), atol=1e-12)
+    # The assembled tip sits at the measured part pose offset by the socket depth along the part's z.
+    np.testing.assert_allclose(w.positions_m[-1], [0.4, -0.2, 0.1 - 0.010], atol=1e-12)
+
+
+def test_rollout_reversal_order():
+    t = task("peg_in_hole")
+    net = load_policy(t.policy_path, t.name)
+    goal = np.array([0.005, -0.004, 0.042])
+    rec = run_episodes(t, net, 1, goals_m=goal[None], record=True)
+    path = nominal_from_rollout(t, net, "x", goal_m=goal)
+    moved = rec["pos_m"][: int(rec["steps"][0]) + 1, 0]
+    moved = moved[np.r_[True, np.linalg.norm(np.diff(moved, axis=0), axis=1) > 0]][::-1]  # blocked steps dropped
+    # Every visited pose appears, in reverse order (corner-cutting segments may add L-shaped waypoints).
+    idx = [int(np.argmin(np.linalg.norm(path.positions_m - p, axis=1))) for p in moved]
+    np.testing.assert_allclose(path.positions_m[idx], moved, atol=1e-15)
+    assert idx == sorted(idx) and idx[0] == 0 and idx[-1] == len(path) - 1
