@@ -137,3 +137,26 @@ def test_rollout_reversal_order():
     idx = [int(np.argmin(np.linalg.norm(path.positions_m - p, axis=1))) for p in moved]
     np.testing.assert_allclose(path.positions_m[idx], moved, atol=1e-15)
     assert idx == sorted(idx) and idx[0] == 0 and idx[-1] == len(path) - 1
+
+
+def test_learn_and_check_policy_cli(tmp_path, cli):
+    import json
+
+    out = tmp_path / "run"
+    r = cli("learn", "peg_in_hole", "--frames", "2048", "--n-envs", "64", "--frames-per-batch", "1024",
+            "--minibatch-size", "512", "--epochs", "1", "--out", str(out), "--json")
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout[r.stdout.index("{"):])
+    assert summary["frames"] == 2048 and (out / "policy.pt").is_file() and (out / "checkpoint.pt").is_file()
+    # An untrained policy does not reach the goal: no nominal path, and a warning says why.
+    assert summary["nominal"] is None and "no nominal path written" in r.stderr
+    # A second run into the same folder must not silently overwrite it.
+    before = (out / "checkpoint.pt").read_bytes()
+    r = cli("learn", "peg_in_hole", "--frames", "2048", "--out", str(out))
+    assert r.exit_code == 2 and "--resume" in r.output and (out / "checkpoint.pt").read_bytes() == before
+
+    r = cli("check-policy", "peg_in_hole", "--episodes", "20", "--seed", "3", "--json")
+    assert r.exit_code == 0
+    stats = json.loads(r.stdout)
+    assert {"task", "episodes", "success_rate", "collision_rate", "mean_steps"} <= set(stats)
+    assert stats["episodes"] == 20 and stats["success_rate"] == 1.0 and stats["collision_rate"] == 0.0
