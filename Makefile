@@ -16,8 +16,7 @@ $(STAMP): pyproject.toml constraints.txt
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/agile plugins list
-	$(VENV)/bin/agile robots list
+	$(VENV)/bin/agile demo
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2

@@ -35,7 +35,7 @@ def print_allocation(report) -> None:
     for r in report.robots:
         mark = "★" if r.name == report.chosen else ""
         rows.append([
-            f"{mark}{r.name}", "yes" if r.feasible else "no", _fmt(r.score, ".4g"), _fmt(r.probability, ".3f"),
+            f"{mark}{r.name}", "yes" if r.feasible else "no", _fmt(r.score, ".1f"), _fmt(r.probability, ".3f"),
             _fmt(r.dx_mm, ".4f"), "; ".join(r.reasons),
         ])
     pose = ", ".join(f"{v:g}" for v in report.target_pose)

@@ -1,0 +1,206 @@
+"""Allocation end to end on the shipped tasks and the paper's robots."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from agile_core.pipeline import Cell, allocate
+from agile_core.registry import default_registry
+
+TASKS = ["peg_in_hole", "screwing", "connector_insertion"]
+PAPER_ROBOTS = ["panda", "ur5e", "iiwa"]
+
+ROBOT = """\
+name: {name}
+model: robosuite:{model}
+stiffness_n_per_m: {k}
+repeatability_mm: {x}
+base:
+  pos_m: {pos}
+  rpy_deg: [0, 0, {yaw}]
+tool:
+  pos_m: [0.0, 0.0, 0.1]
+"""
+
+
+@pytest.fixture(scope="module")
+def cell():
+    return Cell()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_paper_robots_choose_panda(cell, task):
+    report = cell.run(task).report
+    assert report.chosen == "panda", report.model_dump()
+    by = {r.name: r for r in report.robots}
+    assert set(by) == set(PAPER_ROBOTS)
+    assert all(r.feasible for r in report.robots), [r.reasons for r in report.robots]
+    # The paper's ranking, Fig. 8: Panda < UR5e < iiwa in G, and σ(−G) sums to 1.
+    assert by["panda"].score < by["ur5e"].score < by["iiwa"].score
+    assert sum(r.probability for r in report.robots) == pytest.approx(1.0)
+    assert by["panda"].dx_mm == pytest.approx(0.075)
+    assert by["iiwa"].dx_mm == pytest.approx(0.1875)
+
+
+def _panda_base(cell):
+    return next(r.spec for r in cell.robots if r.spec.name == "panda").base
+
+
+def test_dropin_robot_that_is_more_compliant_and_accurate_wins(tmp_path, cell):
+    base = _panda_base(cell)
+    (tmp_path / "soft.yaml").write_text(
+        ROBOT.format(name="soft_panda", model="Panda", k=1000, x=0.05, pos=base.pos_m, yaw=base.rpy_deg[2])
+    )
+    report = allocate("peg_in_hole", robots_dir=[tmp_path])
+    assert report.chosen == "soft_panda"
+    assert {r.name for r in report.robots} == {*PAPER_ROBOTS, "soft_panda"}
+
+
+def test_unreachable_robot_is_excluded_with_its_reason(tmp_path):
+    (tmp_path / "far.yaml").write_text(
+        ROBOT.format(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
+    )
+    report = allocate("peg_in_hole", robots_dir=[tmp_path])
+    far = next(r for r in report.robots if r.name == "far_panda")
+    assert not far.feasible and far.score is None and far.probability is None
+    assert far.reasons and any("step" in reason for reason in far.reasons)
+    assert report.chosen == "panda"
+
+
+def test_no_robot_can_do_it_reports_null_and_every_reason(tmp_path, cli):
+    (tmp_path / "far.yaml").write_text(
+        ROBOT.format(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
+    )
+    result = cli("allocate", "peg_in_hole", "--robots-dir", str(tmp_path), "--robots", "far_panda", "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    assert data["chosen"] is None
+    assert [r["name"] for r in data["robots"]] == ["far_panda"] and data["robots"][0]["reasons"]
+
+
+def test_json_schema_one_and_many(cli):
+    one = json.loads(cli("allocate", "peg_in_hole", "--json").stdout)
+    assert {"task", "evaluator", "chosen", "robots"} <= set(one)
+    assert one["task"] == "peg_in_hole" and one["evaluator"] == "aif" and one["chosen"] == "panda"
+    for r in one["robots"]:
+        assert {"name", "feasible", "score", "probability", "reasons", "breakdown"} <= set(r)
+    many = json.loads(cli("allocate", "peg_in_hole", "screwing", "--json").stdout)
+    assert isinstance(many, list) and [m["task"] for m in many] == ["peg_in_hole", "screwing"]
+
+
+def test_table_marks_the_chosen_robot(cli):
+    result = cli("allocate", "screwing")
+    assert result.exit_code == 0, result.output
+    assert "★panda" in result.stdout and "screwing: chosen panda" in result.stdout
+
+
+@pytest.mark.parametrize("evaluator", ["baseline", "threshold"])
+def test_other_evaluators_allocate(cli, evaluator):
+    data = json.loads(cli("allocate", "peg_in_hole", "--evaluator", evaluator, "--json").stdout)
+    assert data["evaluator"] == evaluator
+    assert data["chosen"] in PAPER_ROBOTS
+
+
+def test_assign_spreads_tasks_over_robots(cli):
+    result = cli("allocate", *TASKS, "--assign", "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    robots = [e["robot"] for e in data["plan"]]
+    assert len(set(robots)) == 3  # capacity 1: three tasks, three different robots
+    assert all(e["individual_best"] == "panda" for e in data["plan"])
+    assert data["total_score"] >= data["individual_total_score"]
+    data2 = json.loads(cli("allocate", *TASKS, "--assign", "--capacity", "3", "--json").stdout)
+    assert [e["robot"] for e in data2["plan"]] == ["panda"] * 3
+    assert data2["total_score"] == pytest.approx(data2["individual_total_score"])
+
+
+BAD = [
+    (["allocate", "peg_in_hol"], 1, "unknown task 'peg_in_hol'; available: connector_insertion, peg_in_hole, screwing"),
+    (["allocate", "peg_in_hole", "--robots", "panda,ur6"], 1, "unknown robot 'ur6'; available: iiwa, panda, ur5e"),
+    (["allocate", "peg_in_hole", "--target-pose", "1,2"], 2, "--target-pose '1,2': expected x,y,z or x,y,z,yaw_deg"),
+    (["allocate", "peg_in_hole", "--target-pose", "a,b,c"], 2, "every value must be a number"),
+    (["allocate", "peg_in_hole", "--robots", ","], 1, "no robots to evaluate"),
+    (["allocate", "peg_in_hole", "--evaluator", "magic"], 1, "unknown evaluator 'magic'; available: aif, baseline"),
+]
+
+
+@pytest.mark.parametrize("args,code,message", BAD, ids=[" ".join(b[0][1:]) for b in BAD])
+def test_bad_input(cli, args, code, message):
+    result = cli(*args)
+    assert result.exit_code == code, result.output
+    assert message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
+
+
+def test_unwritable_record_fails_before_the_work(tmp_path, cli):
+    target = tmp_path / "missing" / "x.rrd"
+    result = cli("allocate", "peg_in_hole", "--record", str(target))
+    assert result.exit_code == 2
+    assert "does not exist" in result.stderr
+    assert not target.parent.exists()
+
+
+def test_recording_verifies_and_has_the_entities(tmp_path, cli):
+    rrd = tmp_path / "a.rrd"
+    png = tmp_path / "a.png"
+    result = cli("allocate", "peg_in_hole", "--record", str(rrd), "--plot", str(png))
+    assert result.exit_code == 0, result.output
+    rerun = Path(sys.executable).parent / "rerun"  # the CLI bundled with rerun-sdk
+    verify = subprocess.run([str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr
+    printed = subprocess.run([str(rerun), "rrd", "print", str(rrd)], capture_output=True, text=True).stdout
+    for entity in [
+        "/world/peg_in_hole/part",
+        "/world/peg_in_hole/nominal_path",
+        "/world/peg_in_hole/robots/panda/tool_path",
+        "/aif/panda/plane0",
+        "/aif/iiwa/plane1",
+        "/G_step/peg_in_hole/panda/plane1",
+        "/joints/peg_in_hole/panda/joint1",
+        "/world/robots/panda/links",
+        "/G/peg_in_hole/panda",
+        "/log",
+    ]:
+        assert entity in printed, entity
+    assert png.stat().st_size > 10_000
+    assert not list(tmp_path.glob("*.tmp*"))
+
+
+def test_policy_option_rolls_out_the_given_policy(cli):
+    policy = Path(default_registry().task("peg_in_hole").data_dir) / "policy.pt"
+    data = json.loads(cli("allocate", "peg_in_hole", "--policy", str(policy), "--json").stdout)
+    assert data["chosen"] == "panda" and len(data["policy_sha256"]) == 64
+    wrong = cli("allocate", "screwing", "--policy", str(policy))
+    assert wrong.exit_code == 1
+    assert "policy was trained for task 'peg_in_hole', not 'screwing'" in wrong.stderr
+
+
+def test_python_api_returns_the_pydantic_report():
+    from agile_core.report import AllocationReport
+
+    report = allocate("connector_insertion", robots=["panda", "iiwa"], evaluator="baseline")
+    assert isinstance(report, AllocationReport)
+    assert [r.name for r in report.robots] == ["panda", "iiwa"] and report.chosen == "panda"
+
+
+def test_docs_example_runs():
+    example = Path(__file__).resolve().parents[1] / "docs" / "examples" / "allocate_example.py"
+    out = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "peg_in_hole -> panda" in out.stdout and "joint plan:" in out.stdout
+
+
+def test_demo_allocates_every_task_and_writes_recording_and_plot(tmp_path, cli):
+    result = cli("demo", "--out", str(tmp_path))
+    assert result.exit_code == 0, result.output
+    last = result.stdout.strip().splitlines()[-1]
+    assert last.startswith("summary: ")
+    for task in TASKS:
+        assert f"{task} → panda" in last
+    assert (tmp_path / "demo.rrd").stat().st_size > 100_000
+    assert (tmp_path / "demo.png").stat().st_size > 10_000
