@@ -107,11 +107,14 @@ def train(
     eval_episodes: int = 200,
     on_batch: Callable[[dict], None] | None = None,
     write_nominal: bool = True,
+    stop_at: tuple[float, float] | None = None,
 ) -> TrainResult:
     """Train ``task`` with PPO for ``cfg.frames`` frames in total (counting resumed ones).
 
     ``on_batch(row)`` is called after every batch with the logged numbers
     (frames, reward, success_rate, ...), e.g. to drive a progress bar.
+    ``stop_at=(success, collision)`` ends training at the first deterministic
+    evaluation that meets both (used by the benchmarks).
     """
     out_dir = Path(out_dir)
     ckpt_path = out_dir / CHECKPOINT
@@ -211,6 +214,8 @@ def train(
             result.history.append(row)
             if on_batch:
                 on_batch(row)
+            if stop_at and row.get("eval_success", 0.0) >= stop_at[0] and row.get("eval_collision", 1.0) <= stop_at[1]:
+                break
         collector.shutdown()
         result.wall_s = wall_before + time.perf_counter() - t0
     elif not (out_dir / POLICY).is_file():
