@@ -3,8 +3,9 @@
 For each shipped robot (robots/*.yaml) one insertion of the task's object is
 simulated in the *same* compiled MuJoCo scene (robosuite robot model + part +
 held object, built by agile_physics.scene) along the *same* robot-context path
-(the robot plugin's IK of the nominal path; a straight 30 mm approach to the
-assembled pose when the task has no trained nominal path yet):
+(the robot plugin's IK of the task's shipped trained nominal path,
+``tasks/<task>/nominal.npz``; the benchmark stops with the task's error if it
+does not load):
 
 * ours: agile_physics.run.execute — τ = Jᵀ(KΔx + D(ẋ_d − ẋ) + Λẍ_d) + bias with
   K the YAML stiffness in N/m, critically damped in Λ, null-space posture,
@@ -50,14 +51,9 @@ from agile_physics.trajectory import DEFAULT_SPEED_LIMIT_M_PER_S, path_times_s, 
 
 
 def nominal_for(task) -> tuple[NominalPath, str]:
-    try:
-        return task.nominal_path(), "trained nominal path"
-    except Exception:  # noqa: BLE001 - no policy trained yet: a straight approach keeps the benchmark runnable
-        n = 31
-        z = np.linspace(0.03, task.assembled_pos_m[2], n)
-        pos = np.stack([np.zeros(n), np.zeros(n), z], axis=1)
-        return NominalPath(task.name, "synthetic", np.arange(n) * 0.1, pos, np.tile([1.0, 0, 0, 0], (n, 1))), \
-            "synthetic straight approach (no nominal.npz yet)"
+    """The task's shipped trained path (raises with the task's reason if it is missing or stale)."""
+    nominal = task.nominal_path()
+    return nominal, f"trained nominal path, policy {nominal.policy_sha256[:12]}"
 
 
 def run_osc(scene, spec, T_cmd, times, q0, T_nom):

@@ -3,11 +3,18 @@
 For every shipped task: the paper's three robots (robots/*.yaml) and the same
 three plus the six variants in docs/physics_variants/ (9 robots), each under
 the default error model and, as a control, with the part localization error
-switched off. Uses the task's trained nominal path when it exists, else a
-scripted one (printed as such): straight down onto the assembled pose
-(peg, screw) or down beside the lip and across under it (connector).
+switched off, and with robosuite's joint friction switched off. Every task
+uses its shipped trained nominal path (``task.nominal_path()``, the
+``tasks/<task>/nominal.npz`` checked against the policy's sha256); a task whose
+path does not load stops the script with the task's own error rather than
+silently falling back to anything else.
 
-Run: .venv/bin/python benchmarks/physics_validation.py [--runs 8] [--tasks a,b] [--json out.json]
+``--scripted`` is a control only: it replaces the shipped path by a hand-written
+one (side approach, then straight down onto the assembled pose for peg and
+screw; down beside the lip and across under it for the connector), printed as
+"scripted nominal", to see how much the tables depend on the learned path.
+
+Run: .venv/bin/python benchmarks/physics_validation.py [--runs 8] [--tasks a,b] [--json out.json] [--scripted]
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import kendalltau
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -34,7 +42,7 @@ PAPER = ["panda", "ur5e", "iiwa"]
 
 
 def scripted_nominal(task) -> NominalPath:
-    """A hand-written path start -> assembled in the part frame (used only when no policy is trained)."""
+    """A hand-written path start -> assembled in the part frame (the ``--scripted`` control only)."""
     end = task.assembled_pos_m
     start = np.array([-0.02, 0.01, 0.03])  # approach from the side, as a cell program would: not a degenerate line
     if task.kind == "connector_insertion":
@@ -57,27 +65,34 @@ def main() -> None:
     ap.add_argument("--tasks", default="peg_in_hole,screwing,connector_insertion")
     ap.add_argument("--evaluator", default="aif")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--scripted", action="store_true",
+                    help="control: use a hand-written nominal path instead of the shipped trained one")
+    ap.add_argument("--summary-from", type=Path, default=None,
+                    help="print the summary table of a saved --json file and exit (no simulation)")
     args = ap.parse_args()
+    if args.summary_from:
+        print_summary(json.loads(args.summary_from.read_text()))
+        return
     out = []
     for task_name in args.tasks.split(","):
         for robots, label in ((",".join(PAPER), "paper robots"), (None, "paper robots + 6 variants")):
             cell = Cell(robots=robots, robots_dir=[VARIANTS] if robots is None else [])
             task = cell.registry.task(task_name)
-            try:
-                task.nominal_path()
-                nominal, source = None, "trained"
-            except Exception:  # noqa: BLE001
-                nominal, source = scripted_nominal(task), "scripted"
+            if args.scripted:
+                nominal, source, policy = scripted_nominal(task), "scripted", "-"
+            else:
+                shipped = task.nominal_path()  # raises with the task's reason if the shipped path is missing/stale
+                nominal, source, policy = None, "trained", shipped.policy_sha256[:12]
             for loc, fric in ((0.3, "robosuite"), (0.0, "robosuite"), (0.3, "none")):
                 t0 = time.perf_counter()
                 v = validate(cell, task_name, evaluator=args.evaluator, runs=args.runs, seed=args.seed,
                              options=PhysicsOptions(localization_mm=loc, joint_friction=fric), nominal=nominal)
                 d = v.as_dict()
-                d.update(label=label, nominal=source, localization_mm=loc, joint_friction=fric,
+                d.update(label=label, nominal=source, policy_sha256=policy, localization_mm=loc, joint_friction=fric,
                          elapsed_s=time.perf_counter() - t0)
                 out.append(d)
                 print(f"\n### {task_name} — {label}, localization σ {loc} mm, joint friction {fric}, "
-                      f"{source} nominal, {args.runs} runs ({d['elapsed_s']:.0f} s)\n")
+                      f"{source} nominal (policy {policy}), {args.runs} runs ({d['elapsed_s']:.0f} s)\n")
                 print(f"| robot | k N/m | ±mm | G ({args.evaluator}) | rank | hold N | rank | peak N | mean N | "
                       "success | touched |")
                 print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -95,6 +110,31 @@ def main() -> None:
                 sys.stdout.flush()
     if args.json:
         args.json.write_text(json.dumps(out, indent=2, default=str))
+    print_summary(out)
+
+
+def _tau_or_none(x: list, y: list) -> float | None:
+    """Kendall τ-b over the pairs where both are known; None when either side is constant."""
+    pairs = [(a, b) for a, b in zip(x, y) if a is not None and b is not None]
+    if len(pairs) < 2 or len({a for a, _ in pairs}) < 2 or len({b for _, b in pairs}) < 2:
+        return None
+    return float(kendalltau(*zip(*pairs)).statistic)
+
+
+def print_summary(out: list[dict]) -> None:
+    """One line per validation; τ(k, hold) and τ(k·r, hold) rank the same rows by stiffness alone and by Δx ∝ k·r."""
+    print("\n| task | robots | localization σ | joint friction | chosen (EFE) | physics best | τ(G, hold) | "
+          "τ(k, hold) | τ(k·r, hold) | verdict |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for d in out:
+        rows = [r for r in d["robots"] if r["feasible"]]
+        hold = [r[RANK_METRIC] for r in rows]
+        taus = (d["kendall_tau"], _tau_or_none([r["stiffness_n_per_m"] for r in rows], hold),
+                _tau_or_none([r["stiffness_n_per_m"] * r["repeatability_mm"] for r in rows], hold))
+        t = ["–" if v is None else f"{v:+.2f}" for v in taus]
+        best = ", ".join(d["physics_best_tied"]) if d["verdict"] != "disagrees" else d["physics_best"]
+        print(f"| {d['task']} | {len(d['robots'])} | {d['localization_mm']:.1f} mm | {d['joint_friction']} | "
+              f"{d['chosen']} | {best} | {t[0]} | {t[1]} | {t[2]} | {d['verdict']} |")
 
 
 if __name__ == "__main__":
