@@ -52,6 +52,9 @@ def register(app: typer.Typer) -> None:
         init_std: Optional[float] = typer.Option(None, "--init-std"),
         hidden: Optional[str] = typer.Option(None, "--hidden", help="layer sizes, e.g. 64,64"),
         eval_every: int = typer.Option(5, "--eval-every", help="deterministic evaluation every N batches (0: never)"),
+        stop_at: Optional[float] = typer.Option(
+            None, "--stop-at", help="stop at the first evaluation with success >= S and collision <= 1 - S", min=0, max=1
+        ),
         json_out: bool = JsonOpt,
     ) -> None:
         """Train TASK's disassembly policy with PPO and write policy.pt, nominal.npz, checkpoint.pt, logs/."""
@@ -104,7 +107,8 @@ def register(app: typer.Typer) -> None:
                     fields["eval"] = ev
                 progress.update(bar, completed=row["frames"], **fields)
 
-            result = train(task, cfg, out_dir, seed=seed, resume=resume, eval_every=eval_every, on_batch=on_batch)
+            result = train(task, cfg, out_dir, seed=seed, resume=resume, eval_every=eval_every, on_batch=on_batch,
+                           stop_at=None if stop_at is None else (stop_at, 1.0 - stop_at))
         reached = first_reaching(result.history)
         summary = {
             "task": task.name,
