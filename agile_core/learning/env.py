@@ -1,7 +1,7 @@
 """TorchRL ``EnvBase`` over :class:`KinematicBatch`: ``batch_size=[n_envs]``, CPU, float32.
 
 Keys: ``observation`` (n, 6) tip position and goal offset in the part frame
-(cm), ``action`` (n, k) in [-1, 1], ``reward`` (n, 1), ``done`` /
+(cm; screwing adds the thread-engaged flag, (n, 7)), ``action`` (n, k) in [-1, 1], ``reward`` (n, 1), ``done`` /
 ``terminated`` (goal reached) / ``truncated`` (max steps) (n, 1), plus
 ``success`` and ``blocked`` (n, 1) bool for the statistics. Partial resets
 follow TorchRL's ``"_reset"`` mask, so the collector resets finished

@@ -9,8 +9,9 @@ object stays and the step costs ``r_c = -10``.
 Action ``u`` in [-1, 1]^k maps to a displacement ``max_step * s(u)`` with a
 joystick-like dead band ``s(u) = sign(u) max(0, |u| - b) / (1 - b)``: a
 policy holds an axis exactly still inside a 0.1 mm fit while exploring the
-others, and moves linearly (full speed at |u| = 1) outside the band. Screwing adds ``u[3]`` -> rotation ``max_rotation * u[3]`` about z (no dead band);
-while the thread is engaged (tip below the part's top face) the axial motion
+others, and moves linearly (full speed at |u| = 1) outside the band.
+Screwing adds ``u[3]`` -> rotation ``max_rotation * u[3]`` about z (no dead
+band); while the thread is engaged (tip below the part's top face) the axial motion
 is the helical advance ``pitch * dpsi / 2pi`` and any commanded axial
 displacement beyond the thread tolerance — pulling the screw out of the
 thread early — is a violation, blocked like a collision.
@@ -18,6 +19,11 @@ thread early — is a violation, blocked like a collision.
 Rewards (paper eqs. 1-3): ``r_d = -||p_g - p_o||`` (in ``distance_unit_mm``),
 ``r_c = -10`` per blocked move, ``r_g = +1000`` when the tip is within the
 goal tolerance (the episode terminates).
+
+Only the pose at the end of a step is checked (as in the paper's simulator);
+steps are shorter than the thinnest pair of features, so nothing tunnels, and
+the nominal path re-checks its segments continuously
+(:func:`agile_core.learning.rollout.make_segments_free`).
 """
 
 from __future__ import annotations
