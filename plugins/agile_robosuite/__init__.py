@@ -3,17 +3,7 @@
 from __future__ import annotations
 
 from agile_core.hookspecs import hookimpl
-
-# YAML model name -> folder under robosuite/models/assets/robots/ (single-arm manipulators).
-MODELS = {
-    "Panda": "panda",
-    "UR5e": "ur5e",
-    "IIWA": "iiwa",
-    "Sawyer": "sawyer",
-    "Jaco": "jaco",
-    "Kinova3": "kinova3",
-}
-
+from agile_robosuite.catalog import CATALOG  # model facts only; no robosuite/pinocchio import
 
 def _factory(spec):
     # Imported lazily: listing robots must not pay for robosuite/pinocchio imports.
@@ -24,4 +14,4 @@ def _factory(spec):
 
 @hookimpl
 def agile_register_robot_models(register):
-    register("robosuite", list(MODELS), _factory)
+    register("robosuite", list(CATALOG), _factory)
