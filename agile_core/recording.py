@@ -132,12 +132,18 @@ def _blueprint(runs):
     import rerun.blueprint as rrb
 
     names = list(dict.fromkeys(r.spec.name for run in runs for r in run.robots))
+    # The parts are millimetre-sized in a metre-sized cell: a second view looks at the first part up close.
+    p_part = runs[0].T_world_part[:3, 3] if runs else np.zeros(3)
+    close_up = rrb.EyeControls3D(position=p_part + [0.08, -0.08, 0.06], look_target=p_part, eye_up=[0, 0, 1])
     beliefs = [rrb.Spatial2DView(origin=f"/aif/{n}/plane{p}", name=f"{n} belief, plane {p}")
                for n in names for p in range(2)]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(origin="/world", name="cell"),
+                rrb.Horizontal(
+                    rrb.Spatial3DView(origin="/world", name="cell"),
+                    rrb.Spatial3DView(origin="/world", name="part close-up", eye_controls=close_up),
+                ),
                 rrb.TextLogView(origin="/log", name="allocations"),
                 row_shares=[4, 1],
             ),
