@@ -93,7 +93,7 @@ class Cell:
         return self._models[robot.spec.name]
 
     def evaluator(self, name: str, options: dict | None = None):
-        key = (name, tuple(sorted((options or {}).items())))
+        key = (name, repr(sorted((options or {}).items())))
         if key not in self._evaluators:
             self._evaluators[key] = self.registry.evaluator(name, **(options or {}))
         return self._evaluators[key]

@@ -204,3 +204,14 @@ def test_demo_allocates_every_task_and_writes_recording_and_plot(tmp_path, cli):
         assert f"{task} → panda" in last
     assert (tmp_path / "demo.rrd").stat().st_size > 100_000
     assert (tmp_path / "demo.png").stat().st_size > 10_000
+
+
+def test_evaluator_options_reach_the_evaluator(cli):
+    data = json.loads(cli("allocate", "peg_in_hole", "--evaluator", "threshold", "-o", "dx_limit_m=0.00015",
+                          "--json").stdout)
+    by = {r["name"]: r for r in data["robots"]}
+    assert not by["iiwa"]["feasible"] and "exceeds the threshold" in by["iiwa"]["reasons"][0]
+    assert by["panda"]["feasible"] and by["ur5e"]["feasible"] and data["chosen"] == "panda"
+    bad = cli("allocate", "peg_in_hole", "-o", "cell_sise_m=1")
+    assert bad.exit_code == 1 and "unknown option(s) cell_sise_m for evaluator 'aif'" in bad.stderr
+    assert cli("allocate", "peg_in_hole", "-o", "bogus").exit_code == 2

@@ -26,6 +26,19 @@ def _check_writable(path: Optional[Path], suffix: str, flag: str) -> None:
         raise UsageError(f"{flag} {path}: not writable")
 
 
+def parse_options(items: Optional[list[str]]) -> dict:
+    """``["threshold=150", "inner=aif"]`` -> {"threshold": 150, "inner": "aif"} (values read as YAML scalars)."""
+    import yaml
+
+    options = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"--evaluator-option '{item}': expected KEY=VALUE, e.g. threshold=150")
+        options[key.strip()] = yaml.safe_load(value)
+    return options
+
+
 def _fmt(v, spec: str) -> str:
     return "—" if v is None else format(v, spec)
 
@@ -68,6 +81,9 @@ def register(app: typer.Typer) -> None:
         robots: Optional[str] = typer.Option(None, "--robots", help="comma-separated robot names (default: all)"),
         robots_dir: Optional[list[Path]] = RobotsDirOpt,
         evaluator: str = typer.Option("aif", "--evaluator", help="aif | baseline | threshold (or a plugin's)"),
+        evaluator_option: Optional[list[str]] = typer.Option(
+            None, "--evaluator-option", "-o", help="KEY=VALUE passed to the evaluator (repeatable), e.g. threshold=150"
+        ),
         target_pose: Optional[str] = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg]"),
         realization: str = typer.Option("static", "--realization", help="Δx model: static (paper) | configuration"),
         policy: Optional[Path] = typer.Option(None, "--policy", help="policy file to roll out instead of the shipped nominal path (one task)"),
@@ -85,7 +101,9 @@ def register(app: typer.Typer) -> None:
         if policy is not None and len(tasks) != 1:
             raise UsageError(f"--policy {policy}: a policy belongs to one task, got {len(tasks)} tasks")
         cell = Cell(robots, robots_dir or [])
-        runs = [cell.run(t, evaluator=evaluator, target_pose=target_pose, realization=realization, policy=policy)
+        options = parse_options(evaluator_option)
+        runs = [cell.run(t, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
+                         realization=realization, policy=policy)
                 for t in tasks]
         _write_outputs(runs, record, plot)
         if assign:
