@@ -131,7 +131,7 @@ class ThresholdEvaluator:
                 "value": float(vals[p, t]),
             }
             reason = (
-                f"unsuitable: per-step {steps.quantity} {vals[p, t]:.4g} exceeds the threshold {thr:.4g} at step "
+                f"unsuitable: per-step {steps.quantity} {vals[p, t]:.6g} exceeds the threshold {thr:.6g} at step "
                 f"{first['step']} (window {first['window']}, {steps.plane_names[p]}); "
                 f"{len(cols)} of {vals.shape[1]} steps exceed it"
             )
