@@ -108,6 +108,7 @@ class Cell:
         realization: str = "static",
         nominal: NominalPath | None = None,
         policy: Path | None = None,
+        localization_mm: float = 0.0,
     ) -> TaskRun:
         """Allocate one task. ``nominal`` (or the rollout of ``policy``) replaces the shipped nominal path."""
         from agile_core.realization import realize
@@ -123,7 +124,10 @@ class Cell:
         solved = reach_nominal(nominal_part, task.T_object_grasp, self.robots, T_world_part, self.registry,
                                models=models, spin_free=task_spins(task))
         nominal_world, paths = solved.nominal_world, solved.paths
-        dx = realize([r.spec for r in self.robots], paths, models, model=realization)
+        if not (np.isfinite(localization_mm) and localization_mm >= 0):
+            raise UsageError(f"--localization-mm {localization_mm}: must be a finite error >= 0 mm")
+        dx = realize([r.spec for r in self.robots], paths, models, model=realization,
+                     localization_m=localization_mm * 1e-3)
         candidates = [
             Candidate(spec=r.spec, path=p, dx_m=np.asarray(d, dtype=float), feasible=p.feasible, reasons=list(p.reasons))
             for r, p, d in zip(self.robots, paths, dx)
@@ -154,6 +158,7 @@ class Cell:
             robots=robots,
             target_pose=_pose_summary(T_world_part),
             realization=realization,
+            localization_mm=localization_mm,
             policy_sha256=nominal_part.policy_sha256,
             path_points=len(nominal_world),
             elapsed_ms=(time.perf_counter() - t0) * 1e3,
@@ -204,6 +209,7 @@ def allocate(
     target_pose=None,
     realization: str = "static",
     policy: Path | None = None,
+    localization_mm: float = 0.0,
     assign_capacity: int | None = None,
 ) -> AllocationReport | list[AllocationReport] | AssignmentReport:
     """Allocate one task (-> AllocationReport) or several (-> list), or assign several
@@ -214,7 +220,7 @@ def allocate(
         raise UsageError("no task given; see `agile tasks list`")
     runs = [
         cell.run(n, evaluator=evaluator, evaluator_options=evaluator_options, target_pose=target_pose,
-                 realization=realization, policy=policy)
+                 realization=realization, policy=policy, localization_mm=localization_mm)
         for n in names
     ]
     if assign_capacity is not None:

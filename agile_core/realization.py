@@ -129,8 +129,11 @@ def realize_details(
     robot_models: Sequence,
     model: str = "static",
     direction_world: np.ndarray | None = None,
+    localization_m: float = 0.0,
 ) -> list[Realization]:
     """Like :func:`realize`, with the stiffness and error behind each dx."""
+    if not (np.isfinite(localization_m) and localization_m >= 0):
+        raise ValueError(f"localization error must be a finite length >= 0 m, got {localization_m!r}")
     if model not in MODELS:
         raise ValueError(f"unknown realization model '{model}'; available: {', '.join(MODELS)}")
     specs = list(candidates_specs)
@@ -152,8 +155,8 @@ def realize_details(
         if n is None:
             raise ValueError(f"robot '{spec.name}': no path and no direction_world, so the number of points is unknown")
         if model == "static":
-            dx = force_normalized_dx_m(k, x)[i]
-            out.append(Realization(np.full(n, k[i]), np.full(n, x[i]), np.full(n, dx)))
+            dx = force_normalized_dx_m(k, x + localization_m)[i]
+            out.append(Realization(np.full(n, k[i]), np.full(n, x[i] + localization_m), np.full(n, dx)))
             continue
         if path is None:
             raise ValueError(f"robot '{spec.name}': the configuration model needs the robot's solved path")
@@ -167,7 +170,12 @@ def realize_details(
             d = np.broadcast_to(_unit(d_given, "direction_world"), (n, 3))
         else:
             d = motion_directions(path.T_world_object[:, :3, 3], path.T_world_flange[:, :3, 2])
-        out.append(configuration_realization(J_lin, d, joint, k_ref))
+        r = configuration_realization(J_lin, d, joint, k_ref)
+        if localization_m:
+            # The part's measured pose is off by the same error for every robot; it adds to the robot's own.
+            err = r.error_m + localization_m
+            r = Realization(r.stiffness_n_per_m, err, r.stiffness_n_per_m * err / k_ref)
+        out.append(r)
     return out
 
 
@@ -177,6 +185,7 @@ def realize(
     robot_models: Sequence,
     model: str = "static",
     direction_world: np.ndarray | None = None,
+    localization_m: float = 0.0,
 ) -> list[np.ndarray]:
     """Per robot, (n,) dx_m along its path.
 
@@ -184,6 +193,10 @@ def realize(
     robot (may be None for ``static``); ``robot_models``: objects with
     ``jacobian_world(q)``, ``fk(q)`` and ``q_home`` (only for
     ``configuration``); ``direction_world``: (n, 3) or (3,) direction of
-    motion / contact normal, default from each path's object positions.
+    motion / contact normal, default from each path's object positions;
+    ``localization_m``: error of the measured part pose (the 3D camera of the
+    paper's §III-B), added to every robot's positioning error before eqs. 4-6
+    (0 = the paper, which counts the robot's repeatability only).
     """
-    return [r.dx_m for r in realize_details(candidates_specs, robot_paths, robot_models, model, direction_world)]
+    return [r.dx_m for r in realize_details(candidates_specs, robot_paths, robot_models, model, direction_world,
+                                            localization_m)]

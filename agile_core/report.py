@@ -34,6 +34,7 @@ class AllocationReport(BaseModel):
     robots: list[RobotReport]
     target_pose: list[float] = Field(description="measured part pose x, y, z (m), yaw (deg)")
     realization: str = Field(description="Δx model: static (paper) or configuration")
+    localization_mm: float = Field(default=0.0, description="part-localization error added to every robot's (0 = paper)")
     policy_sha256: str = ""
     path_points: int = 0
     elapsed_ms: float = 0.0

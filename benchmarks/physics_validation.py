@@ -121,20 +121,33 @@ def _tau_or_none(x: list, y: list) -> float | None:
     return float(kendalltau(*zip(*pairs)).statistic)
 
 
+def _tau_localized(d: dict) -> float | None:
+    """τ(G_loc, hold): the same robots re-scored with the run's localization error in Δx (``--localization-mm``).
+
+    Only the evaluator is re-run; the physics figures are the saved ones.
+    """
+    rows = [r for r in d["robots"] if r["feasible"]]
+    cell = Cell(robots=[r["robot"] for r in rows], robots_dir=[VARIANTS])
+    run = cell.run(d["task"], evaluator=d["evaluator"], localization_mm=d["localization_mm"])
+    G = {r.name: r.score for r in run.report.robots}
+    return _tau_or_none([G[r["robot"]] for r in rows], [r[RANK_METRIC] for r in rows])
+
+
 def print_summary(out: list[dict]) -> None:
-    """One line per validation; τ(k, hold) and τ(k·r, hold) rank the same rows by stiffness alone and by Δx ∝ k·r."""
+    """One line per validation; τ(k, hold) and τ(k·r, hold) rank the same rows by stiffness alone and by Δx ∝ k·r;
+    τ(G_loc, hold) re-scores them with the part-localization error counted in Δx."""
     print("\n| task | robots | localization σ | joint friction | chosen (EFE) | physics best | τ(G, hold) | "
-          "τ(k, hold) | τ(k·r, hold) | verdict |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "τ(G_loc, hold) | τ(k, hold) | τ(k·r, hold) | verdict |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for d in out:
         rows = [r for r in d["robots"] if r["feasible"]]
         hold = [r[RANK_METRIC] for r in rows]
-        taus = (d["kendall_tau"], _tau_or_none([r["stiffness_n_per_m"] for r in rows], hold),
+        taus = (d["kendall_tau"], _tau_localized(d), _tau_or_none([r["stiffness_n_per_m"] for r in rows], hold),
                 _tau_or_none([r["stiffness_n_per_m"] * r["repeatability_mm"] for r in rows], hold))
         t = ["–" if v is None else f"{v:+.2f}" for v in taus]
         best = ", ".join(d["physics_best_tied"]) if d["verdict"] != "disagrees" else d["physics_best"]
         print(f"| {d['task']} | {len(d['robots'])} | {d['localization_mm']:.1f} mm | {d['joint_friction']} | "
-              f"{d['chosen']} | {best} | {t[0]} | {t[1]} | {t[2]} | {d['verdict']} |")
+              f"{d['chosen']} | {best} | {t[0]} | {t[1]} | {t[2]} | {t[3]} | {d['verdict']} |")
 
 
 if __name__ == "__main__":

@@ -56,7 +56,8 @@ def print_allocation(report) -> None:
         report.task,
         ["robot", "feasible", "G" if report.evaluator == "aif" else "score", "σ(−G)", "Δx mm", "reasons"],
         rows,
-        caption=f"evaluator {report.evaluator} · part at ({pose}) · Δx model {report.realization}",
+        caption=f"evaluator {report.evaluator} · part at ({pose}) · Δx model {report.realization}"
+        + (f" + {report.localization_mm:g} mm part localization" if report.localization_mm else ""),
     )
     typer.echo(f"{report.task}: " + (f"chosen {report.chosen}" if report.chosen else "no robot can do this task"))
 
@@ -86,6 +87,9 @@ def register(app: typer.Typer) -> None:
         ),
         target_pose: Optional[str] = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg]"),
         realization: str = typer.Option("static", "--realization", help="Δx model: static (paper) | configuration"),
+        localization_mm: float = typer.Option(
+            0.0, "--localization-mm", help="error of the measured part pose, added to each robot's in Δx (0 = paper)"
+        ),
         policy: Optional[Path] = typer.Option(None, "--policy", help="policy file to roll out instead of the shipped nominal path (one task)"),
         assign: bool = typer.Option(False, "--assign", help="assign the tasks jointly to the cell's robots"),
         capacity: int = typer.Option(1, "--capacity", min=1, help="with --assign: tasks one robot may take"),
@@ -103,7 +107,7 @@ def register(app: typer.Typer) -> None:
         cell = Cell(robots, robots_dir or [])
         options = parse_options(evaluator_option)
         runs = [cell.run(t, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
-                         realization=realization, policy=policy)
+                         realization=realization, policy=policy, localization_mm=localization_mm)
                 for t in tasks]
         _write_outputs(runs, record, plot)
         if assign:
