@@ -21,9 +21,9 @@ from agile_core.interfaces import Candidate, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
 from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport
 from agile_core.reach import reach_nominal, target_pose_matrix, task_spins
+from agile_core.realization import MODELS as REALIZATIONS, realize
 from agile_core.robots import LoadedRobot, load_robots, select_robots
 
-REALIZATIONS = ("static", "configuration")
 
 
 @dataclass
@@ -111,8 +111,6 @@ class Cell:
         localization_mm: float = 0.0,
     ) -> TaskRun:
         """Allocate one task. ``nominal`` (or the rollout of ``policy``) replaces the shipped nominal path."""
-        from agile_core.realization import realize
-
         if realization not in REALIZATIONS:
             raise UsageError(f"unknown realization model '{realization}'; available: {', '.join(REALIZATIONS)}")
         t0 = time.perf_counter()
