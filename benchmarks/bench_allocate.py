@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import json
-import statistics
 import time
 
 import numpy as np
@@ -26,16 +25,7 @@ from agile_core.interfaces import Candidate, NominalPath
 from agile_core.realization import force_normalized_dx_m
 from agile_core.registry import default_registry
 from agile_core.spec import RobotSpec
-
-
-def median_s(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+from timing import median_time
 
 
 def synthetic_path(seed: int, n: int = 60) -> NominalPath:
@@ -82,7 +72,7 @@ def milp_assign(S: np.ndarray, capacity: int) -> float:
 
 def main() -> None:
     cell = Cell(["panda", "ur5e", "iiwa"])
-    warm = median_s(lambda: cell.run("peg_in_hole"), repeats=15)
+    warm = median_time(lambda: cell.run("peg_in_hole"), repeats=15)
     n_points = cell.run("peg_in_hole").report.path_points
     print(f"warm allocation, peg_in_hole ({n_points} points) among 3 robots: median {warm * 1e3:.1f} ms (target ≤ 50 ms)")
 
@@ -92,11 +82,11 @@ def main() -> None:
         t = time.perf_counter()
         S = score_matrix(n_t, n_r)
         t_score = time.perf_counter() - t
-        t_assign = median_s(lambda: assign(S, capacity=5), repeats=5)
+        t_assign = median_time(lambda: assign(S, capacity=5), repeats=5)
         print(f"{n_t:>6} {n_r:>6} {t_score:>9.2f} {t_assign * 1e3:>10.2f}")
 
-    ours = median_s(lambda: assign(S, capacity=5), repeats=15)
-    peer = median_s(lambda: milp_assign(S, capacity=5), repeats=5)
+    ours = median_time(lambda: assign(S, capacity=5), repeats=15)
+    peer = median_time(lambda: milp_assign(S, capacity=5), repeats=5)
     plan = assign(S, capacity=5)
     total_milp = milp_assign(S, capacity=5)
     assert abs(plan.total_score - total_milp) <= 1e-6 * max(1.0, abs(total_milp)), (plan.total_score, total_milp)

@@ -31,6 +31,7 @@ from agile_aif.evaluator import AifEvaluator
 from agile_core.interfaces import Candidate, NominalPath
 from agile_core.realization import force_normalized_dx_m
 from agile_core.spec import RobotSpec
+from timing import median_time
 
 PAPER = {"panda": (1500.0, 0.10), "ur5e": (2000.0, 0.10), "iiwa": (2500.0, 0.15)}
 
@@ -60,17 +61,6 @@ def candidates(n_points: int, n_robots: int) -> list[Candidate]:
         out.append((spec, k, rep))
     dx = force_normalized_dx_m([k for _, k, _ in out], [rep * 1e-3 for _, _, rep in out])
     return [Candidate(spec=s, path=None, dx_m=np.full(n_points, d)) for (s, _, _), d in zip(out, dx)]
-
-
-def median_time(fn, repeats: int, number: int = 1) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t) / number)
-    return statistics.median(times)
 
 
 def run_ours(ev: AifEvaluator, nominal: NominalPath, cands: list[Candidate], cold: bool):

@@ -29,6 +29,7 @@ from agile_core.learning.kinematic import KinematicBatch
 from agile_core.learning.ppo import build_modules
 from agile_core.learning.scene import scene_xml
 from agile_tasks.task import AssemblyTask
+from timing import timed
 
 PROJECT = Path(__file__).resolve().parents[1]
 N = 256
@@ -68,16 +69,6 @@ def per_pose_loop(task, pos: np.ndarray, quat: np.ndarray) -> np.ndarray:
         if data.ncon:
             out[i] = min(0.0, float(data.contact.dist[: data.ncon].min()))
     return out
-
-
-def timed(fn, repeats: int) -> tuple[float, object]:
-    fn()  # warm-up
-    times, result = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), result
 
 
 def main() -> None:

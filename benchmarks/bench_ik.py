@@ -32,6 +32,7 @@ from agile_core.geometry import invert, pose_to_matrix  # noqa: E402
 from agile_core.robots import load_robots  # noqa: E402
 from agile_robosuite.ik import IKOptions  # noqa: E402
 from agile_robosuite.model import RobosuiteRobot  # noqa: E402
+from timing import timed  # noqa: E402
 
 N_POINTS = 200
 POS_TOL_M, ROT_TOL_RAD, MAX_ITER = 1e-7, 1e-6, 50
@@ -89,15 +90,10 @@ def run_mink(robot: RobosuiteRobot, T_world_object, T_flange_object, q0, repeats
             q[k] = cfg.q
         return q
 
-    solve()  # warm-up
-    times, q = [], None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        q = solve()
-        times.append(time.perf_counter() - t)
+    t_median_s, q = timed(solve, repeats)
     T_achieved = np.stack([robot.fk(qk) for qk in q]) @ T_flange_object
     residual = np.linalg.norm(T_achieved[:, :3, 3] - T_world_object[:, :3, 3], axis=1)
-    return float(np.median(times)), residual
+    return t_median_s, residual
 
 
 def main() -> None:
