@@ -63,6 +63,12 @@ def is_rigid(T, atol: float = 1e-6) -> bool:
     )
 
 
+def yaw_deg(T) -> float:
+    """Yaw (about z, degrees) of a (4, 4) or (3, 3) rotation R = Rz·Ry·Rx; inverse of parse_target_pose's yaw."""
+    T = np.asarray(T, dtype=float)
+    return float(np.degrees(np.arctan2(T[1, 0], T[0, 0])))
+
+
 def parse_target_pose(text: str) -> np.ndarray:
     """``"x,y,z[,yaw_deg]"`` (metres, degrees about the cell z axis) -> T_world_part (4, 4).
 

@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from agile_core.assign import assign
 from agile_core.errors import AgileError, UsageError
+from agile_core.geometry import yaw_deg
 from agile_core.interfaces import Candidate, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
 from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport
@@ -61,8 +61,7 @@ def nominal_for(task, policy: Path | None = None) -> NominalPath:
 
 
 def _pose_summary(T: np.ndarray) -> list[float]:
-    yaw_deg = float(Rotation.from_matrix(T[:3, :3]).as_euler("xyz", degrees=True)[2])
-    return [*map(float, T[:3, 3]), yaw_deg]
+    return [*map(float, T[:3, 3]), yaw_deg(T)]
 
 
 def _choose(scores: Sequence[Score]) -> str | None:

@@ -14,7 +14,7 @@ import numpy as np
 
 from agile_core.cell import DEFAULT_TARGET_POSE
 from agile_core.errors import AgileError, UsageError
-from agile_core.geometry import invert, is_rigid, parse_target_pose, quat_wxyz_from_matrix
+from agile_core.geometry import invert, is_rigid, parse_target_pose, quat_wxyz_from_matrix, yaw_deg
 from agile_core.interfaces import NominalPath, RobotPath
 from agile_core.registry import Registry, default_registry
 from agile_core.robots import LoadedRobot, load_robots, select_robots
@@ -34,10 +34,9 @@ class ReachResult:
     def to_dict(self) -> dict[str, Any]:
         """The ``agile reach --json`` document."""
         p = self.T_world_part
-        yaw_deg = float(np.degrees(np.arctan2(p[1, 0], p[0, 0])))
         return {
             "task": self.task,
-            "target_pose": {"pos_m": [float(v) for v in p[:3, 3]], "yaw_deg": yaw_deg},
+            "target_pose": {"pos_m": [float(v) for v in p[:3, 3]], "yaw_deg": yaw_deg(p)},
             "path_points": len(self.nominal_world),
             "spin_free": self.spin_free,
             "robots": [

@@ -13,7 +13,6 @@ from typing import Sequence
 
 import numpy as np
 
-from agile_core.geometry import quat_wxyz_from_matrix
 
 GAP_STEPS = 5  # empty steps between two tasks on the timeline
 COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
@@ -86,7 +85,7 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
         root = f"world/{task}"
         rec.set_time("step", sequence=offset)
         T = run.T_world_part
-        rec.log(f"{root}/part", rr.Transform3D(translation=T[:3, 3], quaternion=_xyzw(quat_wxyz_from_matrix(T))))
+        rec.log(f"{root}/part", rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]))
         geoms = run.task.geoms()
         _log_geoms(rr, rec, f"{root}/part", [g for g in geoms if g["body"] == "part"], (150, 150, 160))
         _log_geoms(rr, rec, f"{root}/object/shape", [g for g in geoms if g["body"] == "object"], (230, 180, 40))
