@@ -1,15 +1,237 @@
-"""Cell-wide defaults shared by the commands (frames: see docs/concepts)."""
+"""Allocation end to end: nominal path -> measured part pose -> every robot's context -> evaluate -> choose.
+
+``Cell`` keeps what is expensive to build (robot kinematic models, evaluators)
+so a warm allocation is only IK plus evaluation. ``allocate()`` is the one-call
+Python API mirroring ``agile allocate``.
+"""
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
 import numpy as np
 
-from agile_core.geometry import parse_target_pose
-
-# Where the receiving part sits unless --target-pose says otherwise: x,y,z in m [, yaw in deg].
-DEFAULT_TARGET_POSE = "0,0,0.1"
+from agile_core import boundary
+from agile_core.assign import assign
+from agile_core.deviation import MODELS as REALIZATIONS, realize
+from agile_core.errors import AgileError, UnknownNameError, UsageError
+from agile_core.geometry import parse_target_pose, yaw_deg
+from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
+from agile_core.registry import Registry, default_registry
+from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport
+from agile_core.robot_context import DEFAULT_TARGET_POSE, reach_nominal, target_pose_matrix
+from agile_core.robots import LoadedRobot, load_robots, select_robots
 
 
 def default_T_world_part() -> np.ndarray:
     """(4, 4) the part pose of DEFAULT_TARGET_POSE."""
     return parse_target_pose(DEFAULT_TARGET_POSE)
+
+
+@dataclass
+class TaskRun:
+    """Everything one task's allocation computed: the report plus the arrays behind it."""
+
+    task: Any
+    T_world_part: np.ndarray  # (4, 4)
+    nominal_world: NominalPath
+    robots: list[LoadedRobot]
+    models: list[Any]
+    paths: list[RobotPath | None]
+    candidates: list[Candidate]
+    scores: list[Score]
+    evaluator: Any
+    report: AllocationReport
+    context: EvaluationContext | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def nominal_for(task, policy: Path | None = None, registry: Registry | None = None) -> NominalPath:
+    """The task's shipped nominal path, or the reversed rollout of ``policy`` (a policy file for this task)."""
+    if policy is None:
+        return task.nominal_path()
+    policy = Path(policy)
+    if not policy.is_file():
+        raise AgileError(f"--policy {policy}: no such file")
+    path = (registry or default_registry()).nominal_from_policy(task, policy)
+    if not isinstance(path, NominalPath) or path.frame != "part":
+        raise AgileError(f"--policy {policy}: the learning plugin returned {type(path).__name__}, "
+                         "not a NominalPath in the part frame")
+    return path
+
+
+def _pose_summary(T: np.ndarray) -> list[float]:
+    return [*map(float, T[:3, 3]), yaw_deg(T)]
+
+
+def _choose(scores: Sequence[Score]) -> str | None:
+    feasible = [s for s in scores if s.feasible and s.score is not None and np.isfinite(s.score)]
+    return min(feasible, key=lambda s: s.score).name if feasible else None
+
+
+class Cell:
+    """The robots of a cell, with their kinematic models built once."""
+
+    def __init__(
+        self,
+        robots: str | Sequence[str] | None = None,
+        robots_dir: Iterable[Path] = (),
+        registry: Registry | None = None,
+    ):
+        self.registry = registry or default_registry()
+        loaded = load_robots(list(robots_dir), self.registry.model_names())
+        if robots is not None and not isinstance(robots, str):
+            robots = ",".join(robots)
+        self.robots = select_robots(loaded, robots)
+        self._models: dict[str, Any] = {}
+        self._evaluators: dict[tuple, Any] = {}
+
+    def model(self, robot: LoadedRobot):
+        if robot.spec.name not in self._models:
+            self._models[robot.spec.name] = self.registry.robot_model(robot.spec)
+        return self._models[robot.spec.name]
+
+    def evaluator(self, name: str, options: dict | None = None):
+        key = (name, repr(sorted((options or {}).items())))
+        if key not in self._evaluators:
+            self._evaluators[key] = self.registry.evaluator(name, **(options or {}))
+        return self._evaluators[key]
+
+    def context(self, task, localization_mm: float) -> EvaluationContext:
+        """What evaluators may know about the task and the cell."""
+        clearance = boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m)
+        return EvaluationContext(task=task.name, clearance_m=float(clearance), localization_m=localization_mm * 1e-3,
+                                 make_evaluator=self.registry.evaluator)
+
+    def run(
+        self,
+        task_name: str,
+        *,
+        evaluator: str = "aif",
+        evaluator_options: dict | None = None,
+        target_pose=None,
+        realization: str = "static",
+        nominal: NominalPath | None = None,
+        policy: Path | None = None,
+        localization_mm: float = 0.0,
+    ) -> TaskRun:
+        """Allocate one task. ``nominal`` (or the rollout of ``policy``) replaces the shipped nominal path."""
+        if realization not in REALIZATIONS:
+            raise UnknownNameError.of("realization model", realization, REALIZATIONS)
+        t0 = time.perf_counter()
+        task = self.registry.task(task_name)
+        ev = self.evaluator(evaluator, evaluator_options)
+        T_world_part = target_pose_matrix(target_pose)
+        nominal_part = nominal if nominal is not None else nominal_for(task, policy, self.registry)
+        models = [self.model(r) for r in self.robots]
+        solved = reach_nominal(nominal_part, task.T_object_grasp, self.robots, T_world_part, self.registry,
+                               models=models, spin_free=bool(task.spins_tool))
+        nominal_world, paths = solved.nominal_world, solved.paths
+        if not (np.isfinite(localization_mm) and localization_mm >= 0):
+            raise UsageError(f"--localization-mm {localization_mm}: must be a finite error >= 0 mm")
+        dx = realize([r.spec for r in self.robots], paths, models, model=realization,
+                     localization_m=localization_mm * 1e-3)
+        candidates = [
+            Candidate(spec=r.spec, path=p, dx_m=np.asarray(d, dtype=float), feasible=p.feasible, reasons=list(p.reasons))
+            for r, p, d in zip(self.robots, paths, dx)
+        ]
+        context = self.context(task, localization_mm)
+        scores = boundary.evaluate(ev, nominal_world, candidates, context)
+        chosen = _choose(scores)
+        robots = []
+        for r, p, c, s in zip(self.robots, paths, candidates, scores):
+            robots.append(
+                RobotReport(
+                    name=r.spec.name,
+                    model=r.spec.model,
+                    feasible=s.feasible,
+                    score=s.score,
+                    probability=s.probability,
+                    dx_mm=s.dx_mm if s.dx_mm is not None else float(np.max(c.dx_m) * 1e3),
+                    max_residual_mm=float(np.max(p.pos_residual_m) * 1e3),
+                    min_manipulability=float(np.min(p.manipulability)),
+                    reasons=list(dict.fromkeys([*c.reasons, *s.reasons])),
+                    breakdown=s.breakdown,
+                    source=str(r.source),
+                )
+            )
+        report = AllocationReport(
+            task=task.name,
+            evaluator=evaluator,
+            chosen=chosen,
+            robots=robots,
+            target_pose=_pose_summary(T_world_part),
+            realization=realization,
+            localization_mm=localization_mm,
+            policy_sha256=nominal_part.policy_sha256,
+            path_points=len(nominal_world),
+            elapsed_ms=(time.perf_counter() - t0) * 1e3,
+        )
+        return TaskRun(task, T_world_part, nominal_world, list(self.robots), models, paths, candidates, scores, ev, report,
+                       context)
+
+    def assign(self, runs: Sequence[TaskRun], capacity: int = 1) -> AssignmentReport:
+        """Assign the tasks of ``runs`` to this cell's robots on their score matrix."""
+        names = [r.spec.name for r in self.robots]
+        S = np.full((len(runs), len(names)), np.nan)  # (n_tasks, n_robots)
+        for i, run in enumerate(runs):
+            for rep in run.report.robots:
+                if rep.feasible and rep.score is not None:
+                    S[i, names.index(rep.name)] = rep.score
+        plan = assign(S, capacity)
+        entries = []
+        individual_total = 0.0
+        for i, run in enumerate(runs):
+            j = plan.robot_of_task[i]
+            best = run.report.chosen
+            best_score = S[i, names.index(best)] if best else None
+            individual_total += 0.0 if best_score is None else float(best_score)
+            entries.append(
+                AssignmentEntry(
+                    task=run.report.task,
+                    robot=None if j is None else names[j],
+                    score=None if j is None else float(S[i, j]),
+                    individual_best=best,
+                    individual_best_score=None if best_score is None else float(best_score),
+                )
+            )
+        return AssignmentReport(
+            capacity=capacity,
+            total_score=plan.total_score,
+            individual_total_score=individual_total,
+            plan=entries,
+            allocations=[r.report for r in runs],
+        )
+
+
+def allocate(
+    tasks: str | Sequence[str],
+    *,
+    robots: str | Sequence[str] | None = None,
+    robots_dir: Iterable[Path] = (),
+    evaluator: str = "aif",
+    evaluator_options: dict | None = None,
+    target_pose=None,
+    realization: str = "static",
+    policy: Path | None = None,
+    localization_mm: float = 0.0,
+    assign_capacity: int | None = None,
+) -> AllocationReport | list[AllocationReport] | AssignmentReport:
+    """Allocate one task (-> AllocationReport) or several (-> list), or assign several
+    tasks jointly when ``assign_capacity`` is given (-> AssignmentReport)."""
+    cell = Cell(robots, robots_dir)
+    names = [tasks] if isinstance(tasks, str) else list(tasks)
+    if not names:
+        raise UsageError("no task given; see `agile tasks list`")
+    runs = [
+        cell.run(n, evaluator=evaluator, evaluator_options=evaluator_options, target_pose=target_pose,
+                 realization=realization, policy=policy, localization_mm=localization_mm)
+        for n in names
+    ]
+    if assign_capacity is not None:
+        return cell.assign(runs, assign_capacity)
+    reports = [r.report for r in runs]
+    return reports[0] if isinstance(tasks, str) else reports

@@ -4,6 +4,10 @@ A message names the bad value, the valid choices and the fix; the CLI prints
 it as one line (exit 1) without a traceback.
 """
 
+from __future__ import annotations
+
+from typing import Iterable
+
 
 class AgileError(Exception):
     """Base of every error agile raises on purpose."""
@@ -16,6 +20,17 @@ class ConfigError(AgileError):
 class UnknownNameError(AgileError):
     """A task, robot, model or evaluator name that is not registered."""
 
+    @classmethod
+    def of(cls, what: str, name: object, available: Iterable[str], *, context: str = "",
+           none: str = "none", hint: str = "") -> "UnknownNameError":
+        """``unknown WHAT 'name'[ CONTEXT]; available: a, b[; HINT]`` — the one wording for every registry."""
+        choices = ", ".join(sorted(str(a) for a in available)) or none
+        return cls(f"{context}unknown {what} '{name}'; available: {choices}" + (f"; {hint}" if hint else ""))
+
 
 class UsageError(AgileError):
     """A command-line value that does not parse; the CLI exits 2."""
+
+
+class PluginError(AgileError):
+    """A plugin broke its contract (raised, returned the wrong type or shape); the message names the plugin."""

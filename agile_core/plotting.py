@@ -7,34 +7,44 @@ from typing import Sequence
 
 import numpy as np
 
-from agile_core.recording import COLORS
-
-
-def aif_details(run):
-    """The AIF arrays behind a run (cached on the run), or None for evaluators without them.
-
-    The threshold evaluator wraps a scoring evaluator as ``inner``; its details are the inner's.
-    """
-    if "aif" not in run.extras:
-        ev = run.evaluator
-        fn = getattr(ev, "details", None) or getattr(getattr(ev, "inner", None), "details", None)
-        run.extras["aif"] = fn(run.nominal_world, run.candidates) if fn else None
-    return run.extras["aif"]
+from agile_core import boundary
+from agile_core.colors import COLORS
+from agile_core.interfaces import BeliefEvaluator, StepEvaluator
 
 
 def step_scores(run) -> dict[str, np.ndarray]:
-    """{robot: (n_planes, n_steps - 1)} G per policy step and plane; {} if the evaluator has none."""
-    d = aif_details(run)
-    return {} if d is None else {name: d.G_step[i] for i, name in enumerate(d.robots)}
+    """{robot: (n_planes, n_steps - 1)} the evaluator's per-step values summed per policy step; {} if it has none.
+
+    Evaluators opt in through :class:`agile_core.interfaces.StepEvaluator` (cached on the run).
+    """
+    if "step_scores" not in run.extras:
+        out: dict[str, np.ndarray] = {}
+        ev = run.evaluator
+        if isinstance(ev, StepEvaluator):
+            steps = boundary.call_plugin(f"evaluator '{run.report.evaluator}' step_scores", ev.step_scores,
+                                         run.nominal_world, run.candidates, run.context)
+            n = len(run.nominal_world) - 1
+            for c, vals in zip(run.candidates, steps.values):
+                if vals is None:
+                    continue
+                vals = np.asarray(vals, dtype=float)  # (n_planes, n_columns)
+                per_step = np.zeros((vals.shape[0], n))
+                np.add.at(per_step, (slice(None), np.asarray(steps.policy_step, dtype=int)), vals)
+                out[c.name] = per_step
+        run.extras["step_scores"] = out
+    return run.extras["step_scores"]
 
 
 def step_beliefs(run) -> dict[str, np.ndarray]:
     """{robot: (n_planes, n_steps - 1, N, N)} the state belief at the end of each policy step; {} if none."""
-    d = aif_details(run)
-    if d is None or d.belief is None:
-        return {}
-    grids = d.step_beliefs()  # (R, 2, n-1, N, N)
-    return {name: grids[i] for i, name in enumerate(d.robots)}
+    if "step_beliefs" not in run.extras:
+        ev = run.evaluator
+        out = {}
+        if isinstance(ev, BeliefEvaluator):
+            out = boundary.call_plugin(f"evaluator '{run.report.evaluator}' step_beliefs", ev.step_beliefs,
+                                       run.nominal_world, run.candidates, run.context)
+        run.extras["step_beliefs"] = out
+    return run.extras["step_beliefs"]
 
 
 def plot_runs(runs: Sequence, path: Path) -> None:

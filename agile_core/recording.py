@@ -15,7 +15,9 @@ import numpy as np
 
 
 GAP_STEPS = 5  # empty steps between two tasks on the timeline
-COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
+from agile_core.colors import COLORS
+from agile_core.interfaces import RobotVisuals
+from agile_core.plotting import step_beliefs, step_scores
 
 
 def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -47,12 +49,11 @@ def _log_geoms(rr, rec, entity: str, geoms: list[dict], color) -> None:
 
 def _robot_visuals(model):
     """(geometry names, mesh files, placements function) or None if the model has none."""
-    visuals = getattr(model, "visual_meshes", None)
-    return visuals() if callable(visuals) else None
+    return model.visual_meshes() if isinstance(model, RobotVisuals) else None
 
 
 def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
-    """Write ``runs`` (``agile_core.pipeline.TaskRun``) to ``path`` (.rrd), atomically."""
+    """Write ``runs`` (``agile_core.cell.TaskRun``) to ``path`` (.rrd), atomically."""
     import rerun as rr
 
     path = Path(path)
@@ -107,7 +108,7 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
                 if rpath is None:
                     continue
                 rec.log(f"{root}/robots/{name}/tcp", rr.Points3D([rpath.T_world_object[k, :3, 3]], radii=[0.002]))
-                for j, joint in enumerate(getattr(model, "joint_names", [])):
+                for j, joint in enumerate(model.joint_names):
                     rec.log(f"joints/{task}/{name}/{joint}", rr.Scalars(float(rpath.q[k, j])))
                 if name in mesh_sets:
                     placements = mesh_sets[name].placements(rpath.q[k])  # (n_geoms, 4, 4) world
@@ -174,8 +175,6 @@ def _choice_text(report) -> str:
 
 def _log_evaluation(rr, rec, run, offset: int) -> None:
     """G per robot over the path and, for the AIF, the belief grids per plane."""
-    from agile_core.plotting import step_beliefs, step_scores
-
     task = run.report.task
     for robot, g in step_scores(run).items():  # (n_planes, n_steps - 1)
         cumulative = np.cumsum(g.sum(axis=0))

@@ -17,7 +17,7 @@ from pydantic import ValidationError
 
 from agile_core.errors import ConfigError, UnknownNameError
 from agile_core.locations import PROJECT_ROOT
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 
 ROBOTS_ENV = "AGILE_ROBOTS_PATH"
 

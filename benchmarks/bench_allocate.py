@@ -19,12 +19,12 @@ import time
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from agile_core.pipeline import Cell
+from agile_core.cell import Cell
 from agile_core.assign import assign
 from agile_core.interfaces import Candidate, NominalPath
-from agile_core.realization import force_normalized_dx_m
+from agile_core.deviation import force_normalized_dx_m
 from agile_core.registry import default_registry
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 from timing import median_time
 
 

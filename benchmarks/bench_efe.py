@@ -29,8 +29,8 @@ from agile_aif import efe
 from agile_aif.discretize import PLANE_COORDS
 from agile_aif.evaluator import AifEvaluator
 from agile_core.interfaces import Candidate, NominalPath
-from agile_core.realization import force_normalized_dx_m
-from agile_core.spec import RobotSpec
+from agile_core.deviation import force_normalized_dx_m
+from agile_core.robot_spec import RobotSpec
 from timing import median_time
 
 PAPER = {"panda": (1500.0, 0.10), "ur5e": (2000.0, 0.10), "iiwa": (2500.0, 0.15)}

@@ -28,9 +28,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agile_core.learning.kinematic import KinematicBatch
-from agile_core.learning.ppo import train
-from agile_core.learning.rollout import policy_stats
+from agile_learning.kinematic import KinematicBatch
+from agile_learning.ppo import train
+from agile_learning.rollout import policy_stats
 from agile_tasks.task import AssemblyTask
 
 PROJECT = Path(__file__).resolve().parents[1]

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "plugins"))
 
-from agile_core.pipeline import Cell  # noqa: E402
+from agile_core.cell import Cell  # noqa: E402
 from agile_core.interfaces import NominalPath  # noqa: E402
 from agile_physics.simulate import PhysicsOptions  # noqa: E402
 from agile_physics.validate import RANK_METRIC, validate  # noqa: E402

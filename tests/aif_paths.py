@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from agile_core.interfaces import Candidate, NominalPath, RobotPath
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 
 # The paper's robots (§IV-C): stiffness N/m, repeatability mm.
 PAPER_ROBOTS = {"panda": (1500.0, 0.10), "ur5e": (2000.0, 0.10), "iiwa": (2500.0, 0.15)}
@@ -14,7 +14,7 @@ PAPER_ROBOTS = {"panda": (1500.0, 0.10), "ur5e": (2000.0, 0.10), "iiwa": (2500.0
 def force_normalized_dx_m(k, x_m):
     """Paper eqs. 4-6 (the realization module's function when it is there)."""
     try:
-        from agile_core.realization import force_normalized_dx_m as f
+        from agile_core.deviation import force_normalized_dx_m as f
 
         return f(np.asarray(k, float), np.asarray(x_m, float))
     except ImportError:  # pragma: no cover - helper B's module not landed

@@ -262,8 +262,10 @@ def test_collinear_path_is_defined_and_deterministic():
 
 
 def test_bad_options_are_config_errors():
-    with pytest.raises(ConfigError, match="unknown option.*colour.*valid: cell_size_m"):
-        AifEvaluator(colour="red")
+    from agile_core.registry import Registry
+
+    with pytest.raises(ConfigError, match="unknown option.*colour for evaluator 'aif'; valid: cell_size_m"):
+        Registry.build().evaluator("aif", colour="red")
     with pytest.raises(ConfigError, match="unknown mode 'fast'; choose one of paper, exact"):
         AifEvaluator(mode="fast")
     with pytest.raises(ConfigError, match="noise"):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from agile_core.pipeline import Cell, allocate
+from agile_core.cell import Cell, allocate
 from agile_core.registry import default_registry
 
 TASKS = ["peg_in_hole", "screwing", "connector_insertion"]

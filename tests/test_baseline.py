@@ -53,5 +53,7 @@ def test_infeasible_and_bad_input():
         BaselineEvaluator().evaluate(path_from([[0, 0, 0]]), [candidate("a", 1e-4, 1)])
     with pytest.raises(AgileError, match="displacement error"):
         BaselineEvaluator().evaluate(nominal, [candidate("a", np.nan, n)])
-    with pytest.raises(ConfigError, match="valid: include_residual"):
-        BaselineEvaluator(mode="paper")
+    from agile_core.registry import Registry
+
+    with pytest.raises(ConfigError, match="evaluator 'baseline'; valid: include_residual"):
+        Registry.build().evaluator("baseline", mode="paper")

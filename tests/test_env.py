@@ -10,8 +10,8 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
-from agile_core.learning.env import AssemblyEnv
-from agile_core.learning.kinematic import R_COLLISION, R_GOAL, KinematicBatch, goal_cloud_box_m
+from agile_learning.env import AssemblyEnv
+from agile_learning.kinematic import R_COLLISION, R_GOAL, KinematicBatch, goal_cloud_box_m
 from agile_tasks.task import AssemblyTask
 
 PROJECT = Path(__file__).resolve().parents[1]

@@ -8,7 +8,7 @@ import pytest
 from agile_core.errors import AgileError
 from agile_core.geometry import invert, pose_to_matrix
 from agile_core.robots import load_robot_file
-from agile_core.spec import Pose
+from agile_core.robot_spec import Pose
 from agile_robosuite.ik import IKOptions
 from agile_robosuite.model import RobosuiteRobot
 from conftest import ROBOT_YAMLS

@@ -11,11 +11,11 @@ import torch
 
 from agile_core.errors import ConfigError
 from agile_core.geometry import pose_to_matrix
-from agile_core.learning.collision import BatchCollider
-from agile_core.learning.kinematic import goal_cloud_box_m
-from agile_core.learning.policy import load_policy
-from agile_core.learning.ppo import train
-from agile_core.learning.rollout import nominal_from_rollout, run_episodes
+from agile_learning.collision import BatchCollider
+from agile_learning.kinematic import goal_cloud_box_m
+from agile_learning.policy import load_policy
+from agile_learning.ppo import train
+from agile_learning.rollout import nominal_from_rollout, run_episodes
 from agile_tasks.task import AssemblyTask, file_sha256
 
 PROJECT = Path(__file__).resolve().parents[1]

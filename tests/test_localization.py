@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from agile_core.realization import realize
-from agile_core.spec import RobotSpec
+from agile_core.deviation import realize
+from agile_core.robot_spec import RobotSpec
 
 PAPER = [("panda", 1500, 0.1), ("ur5e", 2000, 0.1), ("iiwa", 2500, 0.15)]
 

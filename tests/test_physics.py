@@ -8,7 +8,7 @@ import pytest
 from agile_core.geometry import invert
 from agile_core.robots import load_robots
 from agile_physics.controller import ImpedanceGains, critical_damping, rotation_error_world, stiffness_matrix
-from agile_physics.ik import solve_site_ik
+from agile_physics.joint_targets import solve_site_ik
 from agile_physics.noise import RP_PER_SIGMA, run_seeds, sample_run_errors
 from agile_physics.reference import peg_hole_geoms, straight_insertion
 from agile_physics.run import execute

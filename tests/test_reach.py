@@ -11,7 +11,7 @@ import pytest
 from agile_core.errors import AgileError
 from agile_core.geometry import pose_to_matrix
 from agile_core.interfaces import NominalPath
-from agile_core.reach import reach_nominal
+from agile_core.robot_context import reach_nominal
 from agile_core.robots import load_robots
 from test_ik import T_OBJECT_GRASP, T_WORLD_PART
 
@@ -27,8 +27,16 @@ class VerticalApproach:
 
     name = "synthetic_approach"
     data_dir = None
+    description = "synthetic vertical approach"
+    kind = "synthetic"
     T_object_grasp = pose_to_matrix([0.0, 0.0, 0.05], [180, 0, 0])
-    insertion_axis = np.array([0.0, 0.0, 1.0])
+    T_part_assembled = np.eye(4)
+    clearance_m = 2e-4
+    spins_tool = False
+    success_tolerance_m = 1e-3
+
+    def geoms(self):
+        return []
 
     def nominal_path(self):
         n = 31
@@ -43,6 +51,7 @@ class Screw(VerticalApproach):
 
     name = "synthetic_screw"
     thread_pitch_m = 1.25e-3
+    spins_tool = True
 
     def nominal_path(self):
         n = 161
@@ -174,7 +183,6 @@ TASKS = sorted(p.parent.name for p in (Path(__file__).resolve().parents[1] / "ta
 def test_shipped_tasks_grasps_are_reachable_in_the_default_cell(task_name, robots):
     # The real task's grasp and assembled pose, with a synthetic path (the trained nominal paths ship separately):
     # 60 mm straight down onto the assembled pose, turning with the thread for screwing.
-    from agile_core.reach import task_spins
     from agile_core.registry import default_registry
 
     task = default_registry().task(task_name)
@@ -183,11 +191,11 @@ def test_shipped_tasks_grasps_are_reachable_in_the_default_cell(task_name, robot
     pos = np.tile(task.assembled_pos_m, (n, 1))
     pos[:, 2] += 0.06 * (1.0 - s)
     angle = np.zeros(n)
-    if task_spins(task):
+    if task.spins_tool:
         angle = task.unscrew_sign * -(0.06 * (1.0 - s)) / task.thread_pitch_m * 2 * np.pi
     quat = np.stack([np.cos(angle / 2), 0 * angle, 0 * angle, np.sin(angle / 2)], axis=1)
     nominal = NominalPath(task_name, "0" * 64, s, pos, quat)
-    result = reach_nominal(nominal, task.T_object_grasp, robots, T_WORLD_PART, spin_free=task_spins(task))
+    result = reach_nominal(nominal, task.T_object_grasp, robots, T_WORLD_PART, spin_free=task.spins_tool)
     for r in result.to_dict()["robots"]:
         assert r["feasible"], r["reasons"]
         assert r["max_residual_mm"] <= 0.01 and r["min_manipulability"] > 0.05

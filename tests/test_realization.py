@@ -7,7 +7,7 @@ import pytest
 
 from agile_core.geometry import pose_to_matrix
 from agile_core.interfaces import RobotPath
-from agile_core.realization import (
+from agile_core.deviation import (
     calibrate_joint_model,
     configuration_realization,
     force_normalized_dx_m,

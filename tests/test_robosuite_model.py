@@ -8,7 +8,7 @@ import pytest
 
 from agile_core.errors import UnknownNameError
 from agile_core.robots import load_robot_file
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 from agile_robosuite.catalog import CATALOG
 from agile_robosuite.model import RobosuiteRobot
 from conftest import ROBOT_YAMLS
@@ -104,7 +104,7 @@ def test_docs_robot_reference_matches_the_schema():
     # docs/robots.md documents every field of the robot YAML with the schema's own description.
     from conftest import PROJECT
 
-    from agile_core.spec import Pose
+    from agile_core.robot_spec import Pose
 
     doc = (PROJECT / "docs" / "robots.md").read_text()
     rows = {line.split("|")[1].strip().strip("`"): line for line in doc.splitlines() if line.startswith("| `")}

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 
 PAPER = {"panda": (1500.0, 0.1, "robosuite:Panda"), "ur5e": (2000.0, 0.1, "robosuite:UR5e"),
          "iiwa": (2500.0, 0.15, "robosuite:IIWA")}

@@ -11,9 +11,9 @@ import pytest
 import yaml
 
 from agile_core.errors import ConfigError
-from agile_core.learning.collision import BatchCollider
-from agile_core.learning.kinematic import goal_cloud_box_m, validate_goal_cloud
-from agile_core.task_spec import load_task_spec
+from agile_learning.collision import BatchCollider
+from agile_learning.kinematic import goal_cloud_box_m, validate_goal_cloud
+from agile_core.task_file import load_task_spec
 from agile_tasks.task import AssemblyTask
 
 PROJECT = Path(__file__).resolve().parents[1]
@@ -35,7 +35,9 @@ def penetration_m(t: AssemblyTask, pos_m) -> np.ndarray:
 @pytest.mark.parametrize("name", TASKS)
 def test_task_scene_compiles_and_assembled_pose_is_free(name):
     t = task(name)
-    model = mujoco.MjModel.from_xml_string(t.mjcf_xml())
+    from agile_learning.scene import scene_xml
+
+    model = mujoco.MjModel.from_xml_string(scene_xml(t.name, t.geoms(), object_pos_m=t.assembled_pos_m))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     np.testing.assert_allclose(data.body("object").xpos, t.assembled_pos_m)
@@ -142,7 +144,7 @@ def test_bad_yaml_and_schema_cli(tmp_path, cli):
     p = tmp_path / "task.yaml"
     p.write_text("name: [unclosed\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
-        load_task_spec(p)
+        load_task_spec(p, {})
     r = cli("schema", "task")
     assert r.exit_code == 0 and '"goal_cloud"' in r.output and '"additionalProperties": false' in r.output
 

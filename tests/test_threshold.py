@@ -14,7 +14,10 @@ from agile_baseline.evaluator import BaselineEvaluator
 from agile_core.errors import AgileError, ConfigError
 from agile_core.plugins import PluginHost
 from agile_core.registry import Registry
+from agile_core.interfaces import EvaluationContext
 from agile_threshold.evaluator import ThresholdEvaluator
+
+CTX = EvaluationContext(task="synthetic_peg", clearance_m=0.2e-3)
 
 
 def test_given_threshold_rejects_and_names_step_window_plane():
@@ -24,7 +27,7 @@ def test_given_threshold_rejects_and_names_step_window_plane():
     d = aif.details(nominal, cands, beliefs=False)
     worst = d.G.max(axis=(1, 2, 3))  # (3,) worst per-step G of each robot
     thr = 0.5 * (worst[1] + worst[2])  # between UR5e and iiwa
-    scores = ThresholdEvaluator(threshold=thr, inner=aif).evaluate(nominal, cands)
+    scores = ThresholdEvaluator(threshold=thr, inner=aif).evaluate(nominal, cands, CTX)
     assert [s.feasible for s in scores] == [True, True, False]
     iiwa = scores[2]
     assert iiwa.score is None and iiwa.probability is None
@@ -44,8 +47,8 @@ def test_given_threshold_rejects_and_names_step_window_plane():
 def test_threshold_above_everyone_changes_nothing():
     nominal = peg_path(1.0)
     cands = paper_candidates(len(nominal))
-    plain = AifEvaluator().evaluate(nominal, cands)
-    thr = ThresholdEvaluator(threshold=1e6, inner=AifEvaluator()).evaluate(nominal, cands)
+    plain = AifEvaluator().evaluate(nominal, cands, CTX)
+    thr = ThresholdEvaluator(threshold=1e6, inner=AifEvaluator()).evaluate(nominal, cands, CTX)
     assert [s.score for s in thr] == [s.score for s in plain]
     assert all(s.breakdown["steps_over"] == 0 for s in thr)
 
@@ -55,61 +58,55 @@ def test_calibrated_from_a_displacement_limit():
     cands = paper_candidates(len(nominal))  # Δx 0.075, 0.1, 0.1875 mm
     for limit_mm, feasible in ((0.15, [True, True, False]), (0.09, [True, False, False]), (0.2, [True] * 3)):
         ev = ThresholdEvaluator(dx_limit_m=limit_mm * 1e-3, inner=AifEvaluator())
-        assert [s.feasible for s in ev.evaluate(nominal, cands)] == feasible, limit_mm
-    thr = ThresholdEvaluator(dx_limit_m=0.15e-3, inner=AifEvaluator()).calibrated_threshold(nominal)
+        assert [s.feasible for s in ev.evaluate(nominal, cands, CTX)] == feasible, limit_mm
+    thr = ThresholdEvaluator(dx_limit_m=0.15e-3, inner=AifEvaluator()).calibrated_threshold(nominal, CTX)
     ref = AifEvaluator().details(nominal, [candidate("ref", 0.15e-3, len(nominal))], beliefs=False)
     assert thr == pytest.approx(ref.G.max())
 
 
-def test_default_limit_is_the_task_clearance(monkeypatch):
-    """With no threshold given, the reference robot's Δx is the task's clearance (0.2 mm for the shipped tasks)."""
-    from dataclasses import replace
-
-    host = PluginHost(entry_points=False)
-    host.add(agile_aif, "aif")
-    tasks = pytest.importorskip("agile_tasks")
-    host.add(tasks, "tasks")
-    reg = Registry.build(host)
-    import agile_core.registry as registry_module
-
-    monkeypatch.setattr(registry_module, "_DEFAULT", reg)
-    task = reg.task("peg_in_hole")
-    nominal = replace(peg_path(1.0), task="peg_in_hole")
+def test_default_limit_is_the_task_clearance():
+    """With no threshold given, the reference robot's Δx is the task's clearance from the context."""
+    nominal = peg_path(1.0)
     cands = paper_candidates(len(nominal))
     ev = ThresholdEvaluator(inner=AifEvaluator())
-    assert ev.dx_limit_for(nominal) == pytest.approx(task.clearance_m)
-    scores = ev.evaluate(nominal, cands)
+    assert ev.dx_limit_for(CTX) == pytest.approx(0.2e-3)
+    scores = ev.evaluate(nominal, cands, CTX)
     assert [s.feasible for s in scores] == [True, True, True]  # iiwa's 0.1875 mm < 0.2 mm
     assert "task clearance" in scores[0].breakdown["threshold_source"]
     wide = candidate("sloppy", 0.3e-3, len(nominal))
-    assert ev.evaluate(nominal, [*cands, wide])[3].feasible is False
+    assert ev.evaluate(nominal, [*cands, wide], CTX)[3].feasible is False
 
 
 def test_wraps_the_baseline_in_mm():
     nominal = peg_path(1.0)
-    scores = ThresholdEvaluator(threshold=0.12, inner=BaselineEvaluator()).evaluate(nominal, paper_candidates(len(nominal)))
+    scores = ThresholdEvaluator(threshold=0.12, inner=BaselineEvaluator()).evaluate(nominal, paper_candidates(len(nominal)), CTX)
     assert [s.feasible for s in scores] == [True, True, False]
     assert "displacement_mm 0.1875 exceeds the threshold 0.12 at step 0 (window 0, path)" in scores[2].reasons[-1]
 
 
-def test_through_the_registry_with_inner_options(monkeypatch):
+def test_through_the_registry_with_inner_options():
     host = PluginHost(entry_points=False)
     for mod, name in ((agile_aif, "aif"), (agile_baseline, "baseline"), (agile_threshold, "threshold")):
         host.add(mod, name)
     reg = Registry.build(host)
-    import agile_core.registry as registry_module
-
-    monkeypatch.setattr(registry_module, "_DEFAULT", reg)
+    ctx = EvaluationContext(task="synthetic_peg", clearance_m=0.2e-3, make_evaluator=reg.evaluator)
     ev = reg.evaluator("threshold", threshold=50.0, inner="aif", mode="exact", obs_cells=7)
-    assert ev.inner.mode == "exact" and ev.inner.obs_cells == 7
+    inner = ev.inner_for(ctx)
+    assert inner.mode == "exact" and inner.obs_cells == 7
     nominal = peg_path(1.0)
-    assert len(ev.evaluate(nominal, paper_candidates(len(nominal)))) == 3
+    assert len(ev.evaluate(nominal, paper_candidates(len(nominal)), ctx)) == 3
+    # an option neither the threshold nor its inner evaluator knows names both and their options
+    bad = reg.evaluator("threshold", foo=1)
+    with pytest.raises(ConfigError, match=r"evaluator 'threshold' \(options: dx_limit_m, inner, threshold\).*"
+                                          r"unknown option\(s\) foo for evaluator 'aif'; valid: cell_size_m"):
+        bad.evaluate(nominal, paper_candidates(len(nominal)), ctx)
 
 
 def test_bad_options():
-    with pytest.raises(AgileError, match="task 'synthetic_peg' is not a registered task"):
+    with pytest.raises(AgileError, match="task 'synthetic_peg' has no positive clearance"):
         nominal = peg_path(1.0)
-        ThresholdEvaluator(inner=AifEvaluator()).evaluate(nominal, paper_candidates(len(nominal)))
+        no_clearance = EvaluationContext(task="synthetic_peg", clearance_m=float("nan"))
+        ThresholdEvaluator(inner=AifEvaluator()).evaluate(nominal, paper_candidates(len(nominal)), no_clearance)
     with pytest.raises(ConfigError, match="got both"):
         ThresholdEvaluator(threshold=1.0, dx_limit_m=1e-4, inner=AifEvaluator())
     with pytest.raises(ConfigError, match="positive"):
@@ -127,6 +124,6 @@ def test_scores_and_steps_equal_the_separate_calls():
     cands = paper_candidates(len(nominal))
     for ev in (AifEvaluator(), BaselineEvaluator()):
         scores, steps = ev.scores_and_steps(nominal, cands)
-        assert [s.model_dump() for s in scores] == [s.model_dump() for s in ev.evaluate(nominal, cands)]
+        assert [s.model_dump() for s in scores] == [s.model_dump() for s in ev.evaluate(nominal, cands, CTX)]
         for a, b in zip(steps.values, ev.step_scores(nominal, cands).values):
             np.testing.assert_array_equal(a, b)

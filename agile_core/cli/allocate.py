@@ -98,7 +98,7 @@ def register(app: typer.Typer) -> None:
         json_out: bool = JsonOpt,
     ) -> None:
         """Choose the best robot for each task (paper eq. 11) and explain why."""
-        from agile_core.pipeline import Cell
+        from agile_core.cell import Cell
 
         _check_writable(record, ".rrd", "--record")
         _check_writable(plot, ".png", "--plot")
@@ -138,7 +138,7 @@ def register(app: typer.Typer) -> None:
         evaluator: str = typer.Option("aif", "--evaluator"),
     ) -> None:
         """All shipped tasks × the cell's robots with the shipped policies: tables, recording, plot, summary."""
-        from agile_core.pipeline import Cell
+        from agile_core.cell import Cell
 
         t0 = time.perf_counter()
         out.mkdir(parents=True, exist_ok=True)

@@ -27,8 +27,8 @@ def register(app: typer.Typer) -> None:
 
         reg = default_registry()
         rows = [
-            {"name": name, "plugin": reg.task_plugin[name], "data_dir": str(getattr(t, "data_dir", "")),
-             "description": getattr(getattr(t, "spec", None), "description", "")}
+            {"name": name, "plugin": reg.task_plugin[name], "data_dir": str(t.data_dir),
+             "description": _description(t)}
             for name, t in sorted(reg.tasks.items())
         ]
         if json_out:
@@ -77,14 +77,32 @@ def register(app: typer.Typer) -> None:
             [[r["name"], r["model"], f"{r['stiffness_n_per_m']:g}", f"{r['repeatability_mm']:g}", r["source"]] for r in rows],
         )
 
-    schemas = {"robot": "agile_core.spec:RobotSpec", "task": "agile_core.task_spec:TaskSpec"}
+    schemas = ("robot", "task")
 
     @app.command("schema")
     def schema(kind: str = typer.Argument(..., help=f"one of: {', '.join(schemas)}")) -> None:
-        """Print the JSON Schema of a user-written file kind."""
-        import importlib
+        """Print the JSON Schema of a user-written file kind (task: with every registered task kind)."""
+        from agile_core.errors import UnknownNameError
+        from agile_core.registry import default_registry
 
-        if kind not in schemas:
-            raise UsageError(f"unknown schema '{kind}'; available: {', '.join(schemas)}")
-        module, attr = schemas[kind].split(":")
-        typer.echo(json.dumps(getattr(importlib.import_module(module), attr).model_json_schema(), indent=2))
+        if kind == "robot":
+            from agile_core.robot_spec import RobotSpec
+
+            doc = RobotSpec.model_json_schema()
+        elif kind == "task":
+            from agile_core.task_file import task_json_schema
+
+            doc = task_json_schema(default_registry().kinds)
+        else:
+            raise UsageError(str(UnknownNameError.of("schema", kind, schemas)))
+        typer.echo(json.dumps(doc, indent=2))
+
+
+def _description(task) -> str:
+    """A task's description; a broken task.yaml shows its error instead of hiding the task."""
+    from agile_core.errors import AgileError
+
+    try:
+        return str(task.description)
+    except AgileError as exc:
+        return f"(broken: {exc})"

@@ -19,7 +19,6 @@ COMMAND_MODULES = [
     "agile_core.cli.listing",
     "agile_core.cli.allocate",
     "agile_core.cli.reach",
-    "agile_core.cli.learn",
 ]
 
 

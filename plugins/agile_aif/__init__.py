@@ -9,12 +9,8 @@ from __future__ import annotations
 from agile_core.hookspecs import hookimpl
 
 
-def _factory(**options):
-    from agile_aif.evaluator import AifEvaluator
-
-    return AifEvaluator(**options)
-
-
 @hookimpl
 def agile_register_evaluators(register):
-    register("aif", _factory)
+    from agile_aif.evaluator import AifEvaluator
+
+    register("aif", AifEvaluator)

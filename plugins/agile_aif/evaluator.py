@@ -17,7 +17,8 @@ import numpy as np
 from agile_aif import efe
 from agile_aif.discretize import PLANE_COORDS, Windows, make_windows
 from agile_core.errors import AgileError, ConfigError
-from agile_core.interfaces import Candidate, NominalPath, Score
+from agile_core.evaluation import check_candidate, check_nominal, softmax_neg
+from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, Score, StepScores
 
 DEFAULTS: dict[str, Any] = {
     "mode": "paper",
@@ -31,64 +32,6 @@ DEFAULTS: dict[str, Any] = {
 # Robots × axes × steps batched at once: OpenBLAS goes multi-threaded on wider matrices, which on a
 # small shared machine costs 10-100x (measured: a (8, 10) @ (10, 15000) product 1.3-12 ms, 8000 wide 46 µs).
 ROBOT_BLOCK_COLUMNS = 6000
-
-
-def softmax_neg(G: np.ndarray) -> np.ndarray:
-    """Eq. 11's ``σ(−G)`` over the given robots (stable: shifted by the minimum)."""
-    z = np.exp(-(G - G.min()))
-    return z / z.sum()
-
-
-def check_options(name: str, options: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
-    """Merge ``options`` into ``defaults``; unknown names raise a ConfigError listing the valid ones."""
-    unknown = sorted(set(options) - set(defaults))
-    if unknown:
-        raise ConfigError(
-            f"unknown option(s) {', '.join(unknown)} for evaluator '{name}'; valid: {', '.join(sorted(defaults))}"
-        )
-    return {**defaults, **options}
-
-
-def check_nominal(nominal: NominalPath, evaluator: str) -> np.ndarray:
-    """(n, 3) finite positions with n >= 2, or an AgileError saying what is wrong."""
-    pos = np.asarray(nominal.positions_m, dtype=float)
-    if pos.ndim != 2 or pos.shape[1] != 3 or len(pos) < 2:
-        raise AgileError(
-            f"evaluator '{evaluator}': nominal path of task '{nominal.task}' has {len(pos)} point(s) "
-            f"(shape {pos.shape}); at least 2 are needed to have a step to evaluate"
-        )
-    bad = ~np.isfinite(pos).all(axis=1)
-    if bad.any():
-        raise AgileError(
-            f"evaluator '{evaluator}': nominal path of task '{nominal.task}' has non-finite positions at "
-            f"point(s) {np.nonzero(bad)[0][:5].tolist()}; re-export the path"
-        )
-    return pos
-
-
-def check_candidate(c: Candidate, n: int, evaluator: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """A feasible candidate's (n,) dx_m and (n, 3) realized positions (or None), validated."""
-    dx = np.asarray(c.dx_m, dtype=float)
-    if dx.shape != (n,):
-        raise AgileError(f"evaluator '{evaluator}': robot '{c.name}' has dx_m of shape {dx.shape}; expected ({n},)")
-    if not np.isfinite(dx).all() or (dx < 0).any():
-        raise AgileError(
-            f"evaluator '{evaluator}': robot '{c.name}' has a negative or non-finite displacement error dx_m "
-            f"(min {np.nanmin(dx) if np.isfinite(dx).any() else 'nan'}); check its stiffness and repeatability"
-        )
-    pos = c.positions_m
-    if pos is not None:
-        pos = np.asarray(pos, dtype=float)
-        if pos.shape != (n, 3):
-            raise AgileError(
-                f"evaluator '{evaluator}': robot '{c.name}' realized {pos.shape[0]} positions; expected ({n}, 3)"
-            )
-        if not np.isfinite(pos).all():
-            raise AgileError(
-                f"evaluator '{evaluator}': robot '{c.name}' is marked feasible but its realized path has "
-                f"non-finite positions"
-            )
-    return dx, pos
 
 
 @dataclass
@@ -148,8 +91,11 @@ class AifEvaluator:
 
     name = "aif"
 
-    def __init__(self, **options):
-        opts = check_options(self.name, options, DEFAULTS)
+    def __init__(self, mode: str = DEFAULTS["mode"], noise: str = DEFAULTS["noise"],
+                 state_cells: int = DEFAULTS["state_cells"], obs_cells: int = DEFAULTS["obs_cells"],
+                 cell_size_m: float = DEFAULTS["cell_size_m"]):
+        opts = {"mode": mode, "noise": noise, "state_cells": state_cells, "obs_cells": obs_cells,
+                "cell_size_m": cell_size_m}
         if opts["mode"] not in efe.MODES:
             raise ConfigError(f"evaluator 'aif': unknown mode '{opts['mode']}'; choose one of {', '.join(efe.MODES)}")
         if opts["noise"] not in efe.NOISES:
@@ -157,9 +103,9 @@ class AifEvaluator:
                 f"evaluator 'aif': unknown noise '{opts['noise']}'; choose one of {', '.join(efe.NOISES)}"
             )
         n, m, c = opts["state_cells"], opts["obs_cells"], opts["cell_size_m"]
-        if not (isinstance(n, (int, np.integer)) and n >= 2):
+        if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 2):
             raise ConfigError(f"evaluator 'aif': state_cells must be an integer >= 2, got {n!r}")
-        if not (isinstance(m, (int, np.integer)) and 1 <= m <= n):
+        if not (isinstance(m, (int, np.integer)) and not isinstance(m, bool) and 1 <= m <= n):
             raise ConfigError(f"evaluator 'aif': obs_cells must be an integer in 1..state_cells ({n}), got {m!r}")
         if not (isinstance(c, (int, float)) and np.isfinite(c) and c > 0):
             raise ConfigError(f"evaluator 'aif': cell_size_m must be a positive number of metres, got {c!r}")
@@ -351,11 +297,13 @@ class AifEvaluator:
             obs_cells=self.obs_cells,
         )
 
-    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> list[Score]:
+    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                 context: EvaluationContext | None = None) -> list[Score]:
         """One Score per candidate (same order): score = G (eq. 10), probability = σ(−G) (eq. 11)."""
         return self._scores(nominal_world, candidates, *self._compute(nominal_world, candidates))
 
-    def scores_and_steps(self, nominal_world: NominalPath, candidates: Sequence[Candidate]):
+    def scores_and_steps(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                         context: EvaluationContext | None = None):
         """``(evaluate(...), step_scores(...))`` from one computation (the threshold evaluator needs both)."""
         res = self._compute(nominal_world, candidates)
         return self._scores(nominal_world, candidates, *res), self._steps(*res, len(candidates))
@@ -419,11 +367,19 @@ class AifEvaluator:
                 )
         return out
 
-    def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> "StepScores":
-        """Per-step G of every feasible robot, for the threshold evaluator."""
+    def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                    context: EvaluationContext | None = None) -> StepScores:
+        """Per-step G of every feasible robot (threshold evaluator, plots, recordings)."""
         return self._steps(*self._compute(nominal_world, candidates), len(candidates))
 
-    def _steps(self, idx, win, res, n_candidates: int) -> "StepScores":
+    def step_beliefs(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                     context: EvaluationContext | None = None) -> dict[str, np.ndarray]:
+        """{robot: (2, n-1, N, N)} the state belief grid at the end of every policy step."""
+        d = self.details(nominal_world, candidates)
+        grids = d.step_beliefs()  # (R, 2, n-1, N, N)
+        return {name: grids[i] for i, name in enumerate(d.robots)}
+
+    def _steps(self, idx, win, res, n_candidates: int) -> StepScores:
         values: list[np.ndarray | None] = [None] * n_candidates
         if res is not None:
             for r, i in enumerate(idx):
@@ -438,14 +394,3 @@ class AifEvaluator:
             plane_names=names,
             quantity="G",
         )
-
-
-@dataclass
-class StepScores:
-    """Per-step values an evaluator exposes so that a threshold can be applied to them."""
-
-    values: list[np.ndarray | None]  # per candidate: (n_planes, n_steps) or None (infeasible)
-    policy_step: np.ndarray  # (n_steps,) policy step of each column
-    window: np.ndarray  # (n_steps,) window of each column
-    plane_names: list[str]  # (n_planes,)
-    quantity: str  # what the values are ("G", "displacement_mm")

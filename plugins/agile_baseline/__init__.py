@@ -5,12 +5,8 @@ from __future__ import annotations
 from agile_core.hookspecs import hookimpl
 
 
-def _factory(**options):
-    from agile_baseline.evaluator import BaselineEvaluator
-
-    return BaselineEvaluator(**options)
-
-
 @hookimpl
 def agile_register_evaluators(register):
-    register("baseline", _factory)
+    from agile_baseline.evaluator import BaselineEvaluator
+
+    register("baseline", BaselineEvaluator)

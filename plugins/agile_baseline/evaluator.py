@@ -13,20 +13,16 @@ from typing import Sequence
 
 import numpy as np
 
-from agile_aif.evaluator import StepScores, check_candidate, check_nominal, check_options
-from agile_core.interfaces import Candidate, NominalPath, Score
-
-DEFAULTS = {"include_residual": True}
-
+from agile_core.evaluation import check_candidate, check_nominal
+from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, Score, StepScores
 
 class BaselineEvaluator:
     """Score = max over path points of (Δx + |realized − nominal|), in mm."""
 
     name = "baseline"
 
-    def __init__(self, **options):
-        opts = check_options(self.name, options, DEFAULTS)
-        self.include_residual = bool(opts["include_residual"])
+    def __init__(self, include_residual: bool = True):
+        self.include_residual = bool(include_residual)
 
     def _displacements(self, nominal: NominalPath, candidates: Sequence[Candidate]):
         pos = check_nominal(nominal, self.name)
@@ -41,7 +37,8 @@ class BaselineEvaluator:
             out.append((dx + resid, dx, resid))  # (n,) each, metres
         return out
 
-    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> list[Score]:
+    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                 context: EvaluationContext | None = None) -> list[Score]:
         """One Score per candidate: score = worst displacement in mm (no probability: it is a ranking)."""
         scores = []
         for c, d in zip(candidates, self._displacements(nominal_world, candidates)):
@@ -73,11 +70,13 @@ class BaselineEvaluator:
             )
         return scores
 
-    def scores_and_steps(self, nominal_world: NominalPath, candidates: Sequence[Candidate]):
+    def scores_and_steps(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                         context: EvaluationContext | None = None):
         """``(evaluate(...), step_scores(...))``."""
         return self.evaluate(nominal_world, candidates), self.step_scores(nominal_world, candidates)
 
-    def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> StepScores:
+    def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                    context: EvaluationContext | None = None) -> StepScores:
         """Displacement (mm) at the end of every step, for the threshold evaluator."""
         n = len(nominal_world)
         vals = [None if d is None else d[0][None, 1:] * 1e3 for d in self._displacements(nominal_world, candidates)]

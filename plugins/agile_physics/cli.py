@@ -68,8 +68,8 @@ def register(app: typer.Typer) -> None:
         per_run: bool = typer.Option(False, "--per-run", help="with --json: include every run's measurements"),
     ):
         """Execute TASK with one robot in MuJoCo under impedance control; report contact forces (medians)."""
-        from agile_core.pipeline import Cell
-        from agile_core.reach import target_pose_matrix
+        from agile_core.cell import Cell
+        from agile_core.robot_context import target_pose_matrix
         from agile_physics.simulate import simulate_robot
 
         options = _options(localization_mm, joint_friction, repeatability_scale)
@@ -109,7 +109,7 @@ def register(app: typer.Typer) -> None:
         json_out: bool = JsonOpt,
     ):
         """Score every robot, simulate it, and test whether the evaluator's ranking predicts the contact forces."""
-        from agile_core.pipeline import Cell
+        from agile_core.cell import Cell
         from agile_physics.validate import RANK_METRIC, validate
 
         options = _options(localization_mm, joint_friction, repeatability_scale)

@@ -6,10 +6,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agile_core import boundary
 from agile_core.errors import UsageError
 from agile_core.geometry import invert, quat_wxyz_from_matrix
 from agile_core.interfaces import NominalPath, RobotPath
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 from agile_physics.controller import DEFAULT_ROT_LEVER_M, ImpedanceGains, stiffness_matrix
 from agile_physics.noise import DEFAULT_LOCALIZATION_MM, run_seeds, sample_run_errors
 from agile_physics.run import RunResult, execute
@@ -124,9 +125,7 @@ def simulate_robot(
     T_flange_object = spec.tool.matrix() @ invert(task.T_object_grasp)
     if robot_path is None:
         # A threaded task is driven by a spinning tool (the arm follows position and axis only).
-        spin = getattr(task, "thread_pitch_m", None) is not None
-        robot_path = (robot_model.solve_path(T_nom, T_flange_object, spin_free=True) if spin
-                      else robot_model.solve_path(T_nom, T_flange_object))
+        robot_path = boundary.solve_path(robot_model, T_nom, T_flange_object, bool(task.spins_tool))
     sim = RobotSimulation(task.name, spec.name, spec.stiffness_n_per_m, spec.repeatability_mm, robot_path.feasible,
                           list(robot_path.reasons))
     if not robot_path.feasible:
@@ -142,13 +141,10 @@ def simulate_robot(
         scene.model.dof_frictionloss[:] = 0.0
     gains = ImpedanceGains(stiffness_matrix(spec.stiffness_n_per_m, options.rot_lever_m))
     times = path_times_s(T_nom, nominal_part.t_s, options.speed_limit_m_per_s)
-    T_part_assembled = getattr(task, "T_part_assembled", None)
-    if T_part_assembled is None:
-        T_part_assembled = nominal_part.poses()[-1]
+    T_part_assembled = np.asarray(task.T_part_assembled, dtype=float)
     tol_mm = options.success_tol_mm
     if tol_mm is None:
-        env = getattr(getattr(task, "spec", None), "env", None)
-        tol_mm = getattr(env, "goal_tolerance_mm", DEFAULT_SUCCESS_TOL_MM)
+        tol_mm = float(task.success_tolerance_m) * 1e3
     m = scene.model
     for run_seed in run_seeds(seed, runs):
         err = sample_run_errors(

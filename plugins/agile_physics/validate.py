@@ -147,7 +147,7 @@ def validate(
     nominal=None,
     progress=None,
 ) -> Validation:
-    """Allocate ``task_name`` on ``cell`` (an ``agile_core.pipeline.Cell``), simulate every feasible robot, compare."""
+    """Allocate ``task_name`` on ``cell`` (an ``agile_core.cell.Cell``), simulate every feasible robot, compare."""
     run = cell.run(task_name, evaluator=evaluator, target_pose=target_pose, nominal=nominal)
     nominal_part = nominal if nominal is not None else run.task.nominal_path()
     sims = []

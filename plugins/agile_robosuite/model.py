@@ -7,7 +7,7 @@ import numpy as np
 from agile_core.errors import AgileError, UnknownNameError
 from agile_core.geometry import invert, is_rigid
 from agile_core.interfaces import RobotPath
-from agile_core.spec import RobotSpec
+from agile_core.robot_spec import RobotSpec
 from agile_robosuite.assets import robot_xml_path
 from agile_robosuite.catalog import CATALOG, FOLDERS
 from agile_robosuite.ik import IKOptions, solve_path

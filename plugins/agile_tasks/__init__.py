@@ -1,4 +1,4 @@
-"""Task plugin: peg_in_hole, screwing and connector_insertion from the folders under tasks/.
+"""Task plugin: the task kinds peg_in_hole, screwing and connector_insertion, and the task folders under tasks/.
 
 Every folder ``tasks/<name>/`` with a ``task.yaml`` becomes a task named after
 the folder (``AGILE_TASKS_PATH``, os.pathsep-separated, adds more folders of
@@ -27,7 +27,15 @@ def task_dirs() -> list[Path]:
 
 
 @hookimpl
-def agile_register_tasks(register):
+def agile_register_task_kinds(register):
+    from agile_tasks.kinds import KINDS
+
+    for kind in KINDS:
+        register(kind)
+
+
+@hookimpl
+def agile_register_tasks(register, kinds):
     from agile_tasks.task import AssemblyTask
 
     seen = set()
@@ -35,4 +43,4 @@ def agile_register_tasks(register):
         if d.name in seen:  # the first folder wins, like PATH
             continue
         seen.add(d.name)
-        register(AssemblyTask(d))
+        register(AssemblyTask(d, kinds))

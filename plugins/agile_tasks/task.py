@@ -5,14 +5,13 @@ from __future__ import annotations
 import hashlib
 from functools import cached_property
 from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 
 from agile_core.errors import ConfigError
-from agile_core.interfaces import NominalPath
-from agile_core.task_spec import TaskSpec, load_task_spec
-
-from agile_tasks.geometry import TaskGeometry, build
+from agile_core.interfaces import NominalPath, TaskGeometry
+from agile_core.task_file import EnvSettings, PPOSettings, TaskSpec, load_task_spec
 
 POLICY_FILE = "policy.pt"
 NOMINAL_FILE = "nominal.npz"
@@ -23,48 +22,64 @@ def file_sha256(path: Path) -> str:
 
 
 class AssemblyTask:
-    """Task API: geometry, frames, goal cloud and the shipped policy/nominal path of one task.
+    """A task folder: follows :class:`agile_core.interfaces.LearnableTask`.
 
     The spec is read lazily so that listing tasks never fails on a broken
     task.yaml; the first use raises a one-line ConfigError naming the file.
+    ``kinds`` are the registered task kinds (default: the built-in ones).
     """
 
-    def __init__(self, data_dir: Path, spec: TaskSpec | None = None):
+    def __init__(self, data_dir: Path, kinds: Mapping[str, Any] | None = None):
         self.data_dir = Path(data_dir)
-        self.name = spec.name if spec is not None else self.data_dir.name
-        if spec is not None:
-            self.__dict__["spec"] = spec
+        self.name = self.data_dir.name
+        if kinds is None:
+            from agile_tasks.kinds import KINDS
+
+            kinds = {k.name: k for k in KINDS}
+        self._kinds = kinds
 
     def __repr__(self) -> str:
         return f"AssemblyTask({self.name!r}, {str(self.data_dir)!r})"
 
     @cached_property
-    def spec(self) -> TaskSpec:
-        spec = load_task_spec(self.data_dir / "task.yaml")
+    def _loaded(self) -> tuple[TaskSpec, Any]:
+        spec, geometry = load_task_spec(self.data_dir / "task.yaml", self._kinds)
         if spec.name != self.name:
             raise ConfigError(
                 f"{self.data_dir / 'task.yaml'}: name '{spec.name}' must match its folder name '{self.name}'"
             )
-        return spec
+        return spec, geometry
+
+    @property
+    def spec(self) -> TaskSpec:
+        return self._loaded[0]
+
+    @property
+    def geometry_spec(self) -> Any:
+        """The ``geometry:`` section validated by its task kind's model."""
+        return self._loaded[1]
 
     @cached_property
     def geometry(self) -> TaskGeometry:
-        return build(self.spec.geometry)
+        kind = self._kinds[self.spec.kind]
+        geometry = kind.build(self.geometry_spec, self.data_dir)
+        if not isinstance(geometry, TaskGeometry) or not geometry.geoms:
+            raise ConfigError(f"{self.data_dir / 'task.yaml'}: task kind '{kind.name}' built no geometry "
+                              f"({type(geometry).__name__}); expected a TaskGeometry with geoms")
+        return geometry
 
     # -- the Task API --------------------------------------------------------
     @property
     def kind(self) -> str:
         return self.spec.kind
 
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
     def geoms(self) -> list[dict]:
-        """Geoms of the part and the insertion object, each in its body frame (see agile_tasks.geometry)."""
+        """Geoms of the part and the insertion object, each in its body frame (see agile_core.interfaces.Geom)."""
         return [dict(g) for g in self.geometry.geoms]
-
-    def mjcf_xml(self) -> str:
-        """Standalone MuJoCo scene: the part at the origin and the free object at its assembled pose."""
-        from agile_core.learning.scene import scene_xml
-
-        return scene_xml(self.name, self.geometry.geoms, object_pos_m=self.assembled_pos_m)
 
     @property
     def assembled_pos_m(self) -> np.ndarray:
@@ -94,6 +109,31 @@ class AssemblyTask:
     def clearance_m(self) -> float:
         """Diametral clearance of the fit (m)."""
         return float(self.geometry.clearance_m)
+
+    @property
+    def spins_tool(self) -> bool:
+        """A threaded task: the tool spins the object about its axis."""
+        return self.geometry.thread_pitch_m is not None
+
+    @property
+    def success_tolerance_m(self) -> float:
+        return self.spec.env.goal_tolerance_mm * 1e-3
+
+    @property
+    def goal_cloud_box_m(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lo (3,), hi (3,)) of the goal cloud in the part frame, m."""
+        gc = self.spec.goal_cloud
+        c = np.asarray(gc.center_mm) * 1e-3
+        h = np.asarray(gc.half_extent_mm) * 1e-3
+        return c - h, c + h
+
+    @property
+    def env(self) -> EnvSettings:
+        return self.spec.env
+
+    @property
+    def ppo(self) -> PPOSettings:
+        return self.spec.ppo
 
     @property
     def thread_pitch_m(self) -> float | None:

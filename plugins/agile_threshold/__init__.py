@@ -5,12 +5,8 @@ from __future__ import annotations
 from agile_core.hookspecs import hookimpl
 
 
-def _factory(**options):
-    from agile_threshold.evaluator import ThresholdEvaluator
-
-    return ThresholdEvaluator(**options)
-
-
 @hookimpl
 def agile_register_evaluators(register):
-    register("threshold", _factory)
+    from agile_threshold.evaluator import ThresholdEvaluator
+
+    register("threshold", ThresholdEvaluator)

@@ -18,10 +18,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from agile_aif.evaluator import softmax_neg
 from agile_core.errors import AgileError, ConfigError
-from agile_core.interfaces import Candidate, NominalPath, Score
-from agile_core.spec import RobotSpec
+from agile_core.evaluation import softmax_neg
+from agile_core.interfaces import (BeliefEvaluator, Candidate, EvaluationContext, NominalPath, Score, StepEvaluator,
+                                   StepScores)
+from agile_core.robot_spec import RobotSpec
 
 
 def reference_candidate(n: int, dx_limit_m: float) -> Candidate:
@@ -41,7 +42,8 @@ class ThresholdEvaluator:
 
     name = "threshold"
 
-    def __init__(self, threshold: float | None = None, inner: Any = "aif", dx_limit_m: float | None = None, **inner_options):
+    def __init__(self, threshold: float | None = None, inner: Any = "aif", dx_limit_m: float | None = None,
+                 **inner_options):
         if threshold is not None and dx_limit_m is not None:
             raise ConfigError(
                 "evaluator 'threshold' takes one of threshold= (per-step value, nats of G for 'aif') "
@@ -54,61 +56,90 @@ class ThresholdEvaluator:
         if isinstance(inner, str):
             if inner == self.name:
                 raise ConfigError("evaluator 'threshold' cannot wrap itself; use inner='aif' or inner='baseline'")
-            from agile_core.registry import default_registry
-
-            inner = default_registry().evaluator(inner, **inner_options)
         elif inner_options:
             raise ConfigError(
                 f"evaluator 'threshold': options {sorted(inner_options)} are for the inner evaluator; "
                 "pass them only with inner=<name>"
             )
-        if not hasattr(inner, "step_scores"):
+        else:
+            self._check_inner(inner)
+        self._inner_spec = inner
+        self._inner_options = dict(inner_options)
+        self._inner: Any = None if isinstance(inner, str) else inner
+        self.threshold = None if threshold is None else float(threshold)
+        self.dx_limit_m = None if dx_limit_m is None else float(dx_limit_m)
+
+    @staticmethod
+    def _check_inner(inner) -> None:
+        if not isinstance(inner, StepEvaluator):
             raise ConfigError(
                 f"evaluator 'threshold' wraps evaluators with per-step values (aif, baseline); "
                 f"'{getattr(inner, 'name', inner)}' has no step_scores()"
             )
-        self.inner = inner
-        self.threshold = None if threshold is None else float(threshold)
-        self.dx_limit_m = None if dx_limit_m is None else float(dx_limit_m)
 
-    def dx_limit_for(self, nominal_world: NominalPath) -> float:
+    def inner_for(self, context: EvaluationContext):
+        """The wrapped evaluator, built on first use through the context's evaluator factory."""
+        if self._inner is None:
+            if context.make_evaluator is None:
+                raise AgileError(f"evaluator 'threshold': no evaluator factory in the context to build "
+                                 f"inner='{self._inner_spec}'")
+            try:
+                inner = context.make_evaluator(self._inner_spec, **self._inner_options)
+            except ConfigError as exc:
+                raise ConfigError(
+                    f"evaluator 'threshold' (options: dx_limit_m, inner, threshold) passes the other options to "
+                    f"inner='{self._inner_spec}': {exc}"
+                ) from None
+            self._check_inner(inner)
+            self._inner = inner
+        return self._inner
+
+    def dx_limit_for(self, context: EvaluationContext) -> float:
         """The calibration limit: dx_limit_m, or by default the task's (diametral) clearance."""
         if self.dx_limit_m is not None:
             return self.dx_limit_m
-        from agile_core.registry import default_registry
-
-        try:
-            task = default_registry().task(nominal_world.task)
-            return float(task.clearance_m)
-        except (AgileError, AttributeError):
+        c = context.clearance_m
+        if not (c is not None and np.isfinite(c) and c > 0):
             raise AgileError(
-                f"evaluator 'threshold': no threshold= or dx_limit_m= given, and task '{nominal_world.task}' "
-                "is not a registered task with a clearance_m to calibrate from; pass one of them"
-            ) from None
+                f"evaluator 'threshold': no threshold= or dx_limit_m= given, and task '{context.task}' "
+                f"has no positive clearance to calibrate from (clearance_m={c!r}); pass one of them"
+            )
+        return float(c)
 
-    def calibrated_threshold(self, nominal_world: NominalPath) -> float:
+    def calibrated_threshold(self, nominal_world: NominalPath, context: EvaluationContext) -> float:
         """The threshold in force for this path: the given one, or the reference robot's worst step."""
         if self.threshold is not None:
             return self.threshold
-        limit = self.dx_limit_for(nominal_world)
-        ref = self.inner.step_scores(nominal_world, [reference_candidate(len(nominal_world), limit)])
+        limit = self.dx_limit_for(context)
+        ref = self.inner_for(context).step_scores(
+            nominal_world, [reference_candidate(len(nominal_world), limit)], context)
         return float(ref.values[0].max())
 
-    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate]) -> list[Score]:
+    def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                    context: EvaluationContext) -> StepScores:
+        """The inner evaluator's per-step values."""
+        return self.inner_for(context).step_scores(nominal_world, candidates, context)
+
+    def step_beliefs(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                     context: EvaluationContext) -> dict[str, np.ndarray]:
+        """The inner evaluator's belief grids, if it has them."""
+        inner = self.inner_for(context)
+        return inner.step_beliefs(nominal_world, candidates, context) if isinstance(inner, BeliefEvaluator) else {}
+
+    def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
+                 context: EvaluationContext) -> list[Score]:
         """The inner evaluator's Scores, with over-threshold robots turned unsuitable (σ(−G) over the rest)."""
-        if hasattr(self.inner, "scores_and_steps"):
-            scores, steps = self.inner.scores_and_steps(nominal_world, candidates)
-        else:
-            scores = self.inner.evaluate(nominal_world, candidates)
-            steps = self.inner.step_scores(nominal_world, candidates)
-        thr = self.calibrated_threshold(nominal_world)
+        inner = self.inner_for(context)
+        scores = inner.evaluate(nominal_world, candidates, context)
+        steps = inner.step_scores(nominal_world, candidates, context)
+        thr = self.calibrated_threshold(nominal_world, context)
         out: list[Score] = []
         for sc, vals in zip(scores, steps.values):
             extra = {
                 "threshold": thr,
                 "threshold_source": "given"
                 if self.threshold is not None
-                else f"dx_limit_m={self.dx_limit_for(nominal_world):g}"
+                else f"dx_limit_m={self.dx_limit_for(context):g}"
                 + ("" if self.dx_limit_m is not None else " (task clearance)"),
                 "quantity": steps.quantity,
             }

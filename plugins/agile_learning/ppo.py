@@ -24,8 +24,8 @@ from torchrl.objectives.value import GAE
 from torchrl.record.loggers.csv import CSVLogger
 
 from agile_core.errors import ConfigError
-from agile_core.learning.env import AssemblyEnv
-from agile_core.learning.policy import (
+from agile_learning.env import AssemblyEnv
+from agile_learning.policy import (
     GaussianPolicyNet,
     _reason,
     atomic_torch_save,
@@ -33,8 +33,8 @@ from agile_core.learning.policy import (
     mlp,
     save_policy,
 )
-from agile_core.learning.rollout import nominal_from_rollout, policy_stats
-from agile_core.task_spec import PPOSettings
+from agile_learning.rollout import nominal_from_rollout, policy_stats
+from agile_core.task_file import PPOSettings
 
 CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.pt"
@@ -231,7 +231,7 @@ def train(
 
 def write_nominal_path(task, policy_file: Path, nominal_file: Path) -> None:
     """Roll the policy in ``policy_file`` to the goal-cloud centre and save the reversed path."""
-    from agile_core.learning.policy import load_policy
+    from agile_learning.policy import load_policy
 
     net = load_policy(policy_file, task.name)
     try:

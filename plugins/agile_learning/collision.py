@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import mujoco
 
-from agile_core.learning.scene import copy_offsets_m, scene_xml
+from agile_learning.scene import copy_offsets_m, scene_xml
 
 
 # Compiling the copies costs about quadratic time in their number, so one

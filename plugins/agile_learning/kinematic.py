@@ -23,7 +23,7 @@ goal tolerance (the episode terminates).
 Only the pose at the end of a step is checked (as in the paper's simulator);
 steps are shorter than the thinnest pair of features, so nothing tunnels, and
 the nominal path re-checks its segments continuously
-(:func:`agile_core.learning.rollout.make_segments_free`).
+(:func:`agile_learning.rollout.make_segments_free`).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from agile_core.errors import ConfigError
-from agile_core.learning.collision import BatchCollider
+from agile_learning.collision import BatchCollider
 
 MM = 1e-3
 R_COLLISION = -10.0
@@ -40,11 +40,9 @@ OBS_SCALE_M = 0.01  # observations in centimetres: O(1) inputs for the MLPs
 
 
 def goal_cloud_box_m(task) -> tuple[np.ndarray, np.ndarray]:
-    """(lo (3,), hi (3,)) of the goal cloud in the part frame, m."""
-    gc = task.spec.goal_cloud
-    c = np.asarray(gc.center_mm) * MM
-    h = np.asarray(gc.half_extent_mm) * MM
-    return c - h, c + h
+    """(lo (3,), hi (3,)) of the goal cloud in the part frame, m (:class:`agile_core.interfaces.LearnableTask`)."""
+    lo, hi = task.goal_cloud_box_m
+    return np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
 
 
 def _aabb(geoms: list[dict], body: str) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +94,7 @@ class KinematicBatch:
 
     def __init__(self, task, n: int, seed: int = 0, stagger: bool = False):
         validate_goal_cloud(task)
-        env = task.spec.env
+        env = task.env
         self.task = task
         self.n = n
         self.rng = np.random.default_rng(seed)
@@ -111,9 +109,9 @@ class KinematicBatch:
         self.goal_tol_m = env.goal_tolerance_mm * MM
         self.unit_m = env.distance_unit_mm * MM
         self.ws_m = np.asarray(env.workspace_half_extent_mm) * MM
-        self.pitch_m = getattr(task, "thread_pitch_m", None)
-        self.thread_tol_m = getattr(task, "thread_tolerance_m", 0.0)
-        self.unscrew_sign = getattr(task, "unscrew_sign", 1.0)
+        self.pitch_m = task.thread_pitch_m
+        self.thread_tol_m = task.thread_tolerance_m
+        self.unscrew_sign = task.unscrew_sign
         self.action_dim = 4 if self.pitch_m else 3
         self.obs_dim = 7 if self.pitch_m else 6
         self.pos_m = np.zeros((n, 3))

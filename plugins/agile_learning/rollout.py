@@ -6,9 +6,9 @@ import numpy as np
 import torch
 
 from agile_core.interfaces import NominalPath
-from agile_core.learning.collision import BatchCollider
-from agile_core.learning.kinematic import KinematicBatch
-from agile_core.learning.policy import GaussianPolicyNet
+from agile_learning.collision import BatchCollider
+from agile_learning.kinematic import KinematicBatch
+from agile_learning.policy import GaussianPolicyNet
 
 
 def run_episodes(task, net: GaussianPolicyNet, n_episodes: int, seed: int = 0, goals_m: np.ndarray | None = None,
@@ -73,7 +73,8 @@ def nominal_from_rollout(task, net: GaussianPolicyNet, policy_sha256: str, goal_
     start -> assembled in the part frame.
     """
     if goal_m is None:
-        goal_m = np.asarray(task.spec.goal_cloud.center_mm) * 1e-3
+        lo, hi = task.goal_cloud_box_m
+        goal_m = (np.asarray(lo) + np.asarray(hi)) / 2
     r = run_episodes(task, net, 1, seed=0, goals_m=np.asarray(goal_m, dtype=float)[None], record=True)
     if not r["success"][0]:
         raise RuntimeError(f"task '{task.name}': the policy did not reach the goal {np.round(np.asarray(goal_m) * 1e3, 2).tolist()} mm in its rollout")
@@ -83,7 +84,7 @@ def nominal_from_rollout(task, net: GaussianPolicyNet, policy_sha256: str, goal_
     keep[1:] = (np.linalg.norm(np.diff(pos, axis=0), axis=1) > 0) | (np.abs(np.diff(psi)) > 0)
     pos, psi = pos[keep][::-1].copy(), psi[keep][::-1].copy()
     pos, psi = make_segments_free(task, pos, psi)
-    pos, psi, t_s = subdivide_rotations(pos, psi, task.spec.env.step_time_s)
+    pos, psi, t_s = subdivide_rotations(pos, psi, task.env.step_time_s)
     quats = np.zeros((len(psi), 4))
     quats[:, 0], quats[:, 3] = np.cos(psi / 2), np.sin(psi / 2)
     return NominalPath(task=task.name, policy_sha256=policy_sha256, t_s=t_s,
@@ -117,7 +118,7 @@ def make_segments_free(task, pos_m: np.ndarray, psi_rad: np.ndarray):
     (lateral then axial, or axial then lateral), whichever is free. Raises
     RuntimeError if neither is.
     """
-    tol = task.spec.env.collision_tolerance_mm * 1e-3
+    tol = task.env.collision_tolerance_mm * 1e-3
     collider = BatchCollider(task.geoms(), 256, task.name)
     out_p, out_a = [pos_m[0]], [psi_rad[0]]
     for i in range(1, len(pos_m)):

@@ -1,4 +1,4 @@
-"""``agile learn TASK`` (PPO in the kinematic env) and ``agile check-policy TASK``."""
+"""``agile learn TASK`` (PPO in the kinematic env) and ``agile check-policy TASK``, added through ``agile_register_commands``."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ def _task(name: str):
     from agile_core.registry import default_registry
 
     task = default_registry().task(name)
-    task.spec  # noqa: B018 - validate task.yaml now: a broken file is a one-line error
+    task.ppo  # noqa: B018 - validate task.yaml now: a broken file is a one-line error
     return task
 
 
@@ -60,7 +60,7 @@ def register(app: typer.Typer) -> None:
         """Train TASK's disassembly policy with PPO and write policy.pt, nominal.npz, checkpoint.pt, logs/."""
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-        from agile_core.learning.ppo import NOMINAL, POLICY, first_reaching, train
+        from agile_learning.ppo import NOMINAL, POLICY, first_reaching, train
 
         task = _task(task_name)
         overrides = {
@@ -74,13 +74,13 @@ def register(app: typer.Typer) -> None:
         }
         if frames is not None and frames < 0:
             raise UsageError(f"--frames {frames}: must be >= 0")
-        cfg = task.spec.ppo.model_validate({**task.spec.ppo.model_dump(), **overrides})
+        cfg = task.ppo.model_validate({**task.ppo.model_dump(), **overrides})
         out_dir = out or Path("out") / "learn" / task.name
         if not resume and (out_dir / "checkpoint.pt").exists():
             raise UsageError(f"{out_dir / 'checkpoint.pt'} exists; pass --resume to continue it or choose another --out")
         if resume:
             from agile_core.errors import ConfigError
-            from agile_core.learning.ppo import load_checkpoint
+            from agile_learning.ppo import load_checkpoint
 
             if not (out_dir / "checkpoint.pt").is_file():
                 raise ConfigError(f"{out_dir / 'checkpoint.pt'}: no checkpoint to resume from; run without --resume first")
@@ -150,8 +150,8 @@ def register(app: typer.Typer) -> None:
         json_out: bool = JsonOpt,
     ) -> None:
         """Evaluate a policy deterministically on N fresh goals from the goal cloud."""
-        from agile_core.learning.policy import load_policy
-        from agile_core.learning.rollout import policy_stats
+        from agile_learning.policy import load_policy
+        from agile_learning.rollout import policy_stats
 
         task = _task(task_name)
         path = policy or task.policy_path

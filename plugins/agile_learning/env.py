@@ -16,11 +16,11 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from agile_core.learning.kinematic import KinematicBatch
+from agile_learning.kinematic import KinematicBatch
 
 
 class AssemblyEnv(EnvBase):
-    """Batched kinematic disassembly of one task (see :mod:`agile_core.learning.kinematic`)."""
+    """Batched kinematic disassembly of one task (see :mod:`agile_learning.kinematic`)."""
 
     batch_locked = True
 
