@@ -4,7 +4,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.agile-installed
 PIP    := $(PY) -m pip install --disable-pip-version-check -q -c constraints.txt
 
-.PHONY: install demo test bench clean
+.PHONY: install demo test test-fast lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -18,8 +18,17 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/agile demo
 
-test: $(STAMP)
+# The whole suite plus the linter and the type check of the core (what CI runs).
+test: $(STAMP) lint
 	$(PY) -m pytest -q -n 2
+
+# The inner loop: everything but the tests marked slow.
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -n 2 -m "not slow"
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check agile_core plugins tests benchmarks
+	$(VENV)/bin/mypy
 
 bench: $(STAMP)
 	$(PIP) -e '.[dev,bench]'

@@ -40,7 +40,7 @@ class TaskRun:
     nominal_world: NominalPath
     robots: list[LoadedRobot]
     models: list[Any]
-    paths: list[RobotPath | None]
+    paths: Sequence[RobotPath | None]
     candidates: list[Candidate]
     scores: list[Score]
     evaluator: Any
@@ -68,8 +68,8 @@ def _pose_summary(T: np.ndarray) -> list[float]:
 
 
 def _choose(scores: Sequence[Score]) -> str | None:
-    feasible = [s for s in scores if s.feasible and s.score is not None and np.isfinite(s.score)]
-    return min(feasible, key=lambda s: s.score).name if feasible else None
+    feasible = [(s.score, s.name) for s in scores if s.feasible and s.score is not None and np.isfinite(s.score)]
+    return min(feasible, key=lambda t: t[0])[1] if feasible else None
 
 
 class Cell:

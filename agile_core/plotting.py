@@ -29,7 +29,9 @@ def step_scores(run) -> dict[str, np.ndarray]:
                     continue
                 vals = np.asarray(vals, dtype=float)  # (n_planes, n_columns)
                 per_step = np.zeros((vals.shape[0], n))
-                np.add.at(per_step, (slice(None), np.asarray(steps.policy_step, dtype=int)), vals)
+                cols = np.asarray(steps.policy_step, dtype=np.intp)
+                for p in range(vals.shape[0]):
+                    np.add.at(per_step[p], cols, vals[p])
                 out[c.name] = per_step
         run.extras["step_scores"] = out
     return run.extras["step_scores"]

@@ -100,6 +100,8 @@ class PluginHost:
                 continue
             try:
                 spec = importlib.util.spec_from_file_location(f"agile_dropin_{name}", path)
+                if spec is None or spec.loader is None:
+                    raise ImportError(f"cannot load {path} as a Python module")
                 module = importlib.util.module_from_spec(spec)
                 sys.modules[spec.name] = module
                 spec.loader.exec_module(module)

@@ -64,7 +64,7 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
     rec.send_blueprint(_blueprint(runs))
 
     # Robots are the cell's: log their meshes once, move them every step.
-    robots = {}
+    robots: dict[str, tuple] = {}
     for run in runs:
         for robot, model in zip(run.robots, run.models):
             robots.setdefault(robot.spec.name, (robot, model))
@@ -102,7 +102,7 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
         for k in range(n):
             rec.set_time("step", sequence=offset + k)
             rec.log(f"{root}/object", rr.Transform3D(translation=run.nominal_world.positions_m[k],
-                                                     quaternion=_xyzw(run.nominal_world.quats_wxyz[k])))
+                                                     quaternion=rr.Quaternion(xyzw=_xyzw(run.nominal_world.quats_wxyz[k]))))
             for robot, model, rpath in zip(run.robots, run.models, run.paths):
                 name = robot.spec.name
                 if rpath is None:

@@ -7,14 +7,13 @@ nominal path (part frame) -> ``transformed(T_world_part)`` -> per robot
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
 from agile_core import boundary
 from agile_core.errors import AgileError, UsageError
-from agile_core.geometry import invert, is_rigid, parse_target_pose, quat_wxyz_from_matrix, yaw_deg
+from agile_core.geometry import invert, is_rigid, parse_target_pose, yaw_deg
 from agile_core.interfaces import NominalPath, RobotPath
 from agile_core.registry import Registry, default_registry
 from agile_core.robots import LoadedRobot

@@ -82,7 +82,7 @@ def main() -> None:
         t = time.perf_counter()
         S = score_matrix(n_t, n_r)
         t_score = time.perf_counter() - t
-        t_assign = median_time(lambda: assign(S, capacity=5), repeats=5)
+        t_assign = median_time(lambda S=S: assign(S, capacity=5), repeats=5)
         print(f"{n_t:>6} {n_r:>6} {t_score:>9.2f} {t_assign * 1e3:>10.2f}")
 
     ours = median_time(lambda: assign(S, capacity=5), repeats=15)

@@ -1,15 +1,29 @@
-"""Shared fixtures: the registry is process-wide, so reset it around env changes."""
+"""Shared fixtures: a hermetic plugin set, and the process-wide registry reset around env changes."""
 
 from __future__ import annotations
 
+import importlib.metadata as md
 from pathlib import Path
 
 import pytest
 
+from agile_core.plugins import ALLOW_ENV, DROPIN_ENV, ENTRY_POINT_GROUP
 from agile_core.registry import reset_default_registry
 
 PROJECT = Path(__file__).resolve().parents[1]
 ROBOT_YAMLS = sorted((PROJECT / "robots").glob("*.yaml"))
+# The built-in plugins: this distribution's own entry points. Whatever else is installed stays out.
+BUILTIN_PLUGINS = sorted(
+    ep.name for ep in md.entry_points(group=ENTRY_POINT_GROUP) if ep.dist is not None and ep.dist.name == "agile-robotics"
+)
+
+
+@pytest.fixture(autouse=True)
+def _hermetic_plugins(monkeypatch):
+    """Tests run with the built-ins only (a test adds plugins by setting these itself)."""
+    monkeypatch.setenv(ALLOW_ENV, ",".join(BUILTIN_PLUGINS))
+    for var in (DROPIN_ENV, "AGILE_ROBOTS_PATH", "AGILE_TASKS_PATH"):
+        monkeypatch.delenv(var, raising=False)
 
 
 @pytest.fixture(autouse=True)

@@ -99,6 +99,7 @@ def test_dropin_plugins_and_broken_import(tmp_path, monkeypatch, cli):
     )
     (tmp_path / "bad.py").write_text("import this_module_does_not_exist\n")
     monkeypatch.setenv("AGILE_PLUGINS_PATH", str(tmp_path))
+    monkeypatch.delenv("AGILE_LOAD_PLUGINS")
     result = cli("plugins", "list", "--json")
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
@@ -130,6 +131,7 @@ def test_third_party_example_package_installs_and_is_listed(tmp_path):
         capture_output=True,
     )
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(target), os.environ.get("PYTHONPATH", "")])}
+    env.pop("AGILE_LOAD_PLUGINS")  # the test pins the built-ins; this one is about what else is installed
     out = subprocess.run(
         [sys.executable, "-c", "from agile_core.cli.main import main; main()", "plugins", "list", "--json"],
         check=True,

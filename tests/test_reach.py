@@ -127,7 +127,10 @@ def test_non_rigid_grasp_is_an_error(robots):
 @pytest.fixture
 def synthetic_task(tmp_path, monkeypatch):
     (tmp_path / "synthetic_approach_task.py").write_text(DROPIN_TASK)
+    from conftest import BUILTIN_PLUGINS
+
     monkeypatch.setenv("AGILE_PLUGINS_PATH", str(tmp_path))
+    monkeypatch.setenv("AGILE_LOAD_PLUGINS", ",".join([*BUILTIN_PLUGINS, "synthetic_approach_task"]))
     return "synthetic_approach"
 
 

@@ -54,8 +54,8 @@ def register(app: typer.Typer) -> None:
         print_table(
             "plugins",
             ["name", "version", "source", "origin", "hooks (agile_…)"],
-            [[i["name"], i["version"], i["source"], i["origin"], ", ".join(h.removeprefix("agile_") for h in i["hooks"])]
-             for i in items],
+            [[i.name, i.version, i.source, i.origin, ", ".join(h.removeprefix("agile_") for h in i.hooks)]
+             for i in reg.host.infos.values()],
         )
         for f in reg.failures:
             typer.echo(f"warning: {f}", err=True)

@@ -16,7 +16,7 @@ import numpy as np
 
 from agile_aif import efe
 from agile_aif.discretize import PLANE_COORDS, Windows, make_windows
-from agile_core.errors import AgileError, ConfigError
+from agile_core.errors import ConfigError
 from agile_core.evaluation import check_candidate, check_nominal, softmax_neg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, Score, StepScores
 

@@ -171,7 +171,6 @@ def train(
         t0 = time.perf_counter()
         batch_i = 0
         for data in collector:
-            t_collect = time.perf_counter()
             nxt = data.get("next")
             done = nxt.get("done")
             n_done = int(done.sum())

@@ -9,7 +9,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from agile_core.interfaces import TaskGeometry
-from agile_tasks.primitives import MM, box, cylinder, ring_of_boxes
+from agile_tasks.primitives import MM, box
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 

@@ -18,7 +18,7 @@ from agile_core.interfaces import Score
 class ManipulabilityEvaluator:
     name = "manipulability"
 
-    def evaluate(self, nominal, candidates):
+    def evaluate(self, nominal, candidates, context):
         scores = []
         for c in candidates:
             if not c.feasible or c.path is None:
