@@ -73,9 +73,7 @@ def load_robot_file(path: Path, model_names: Iterable[str] | None = None) -> Rob
     if model_names is not None:
         names = sorted(model_names)
         if spec.model not in names:
-            raise UnknownNameError(
-                f"{path}: model: unknown robot model '{spec.model}'; available: {', '.join(names) or 'none'}"
-            )
+            raise UnknownNameError.of("robot model", spec.model, names, context=f"{path}: model: ")
     return spec
 
 
@@ -107,7 +105,7 @@ def select_robots(robots: dict[str, LoadedRobot], names: str | None) -> list[Loa
         wanted = [n.strip() for n in names.split(",") if n.strip()]
         unknown = [n for n in wanted if n not in robots]
         if unknown:
-            raise UnknownNameError(f"unknown robot '{unknown[0]}'; available: {', '.join(sorted(robots)) or 'none'}")
+            raise UnknownNameError.of("robot", unknown[0], robots)
         chosen = [robots[n] for n in wanted]
     if not chosen:
         raise ConfigError("no robots to evaluate: add a YAML to robots/ or pass --robots-dir DIR")

@@ -25,9 +25,7 @@ def robosuite_root() -> Path:
 def robot_xml_path(model_name: str, folders: dict[str, str]) -> Path:
     """robosuite's ``models/assets/robots/<folder>/robot.xml`` for a model name (e.g. "Panda")."""
     if model_name not in folders:
-        raise UnknownNameError(
-            f"unknown robosuite model '{model_name}'; available: {', '.join(sorted(folders))}"
-        )
+        raise UnknownNameError.of("robosuite model", model_name, folders)
     path = robosuite_root() / "models" / "assets" / "robots" / folders[model_name] / "robot.xml"
     if not path.is_file():
         raise ConfigError(

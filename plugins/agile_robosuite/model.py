@@ -44,10 +44,8 @@ class RobosuiteRobot:
 
     def __init__(self, spec: RobotSpec, ik_options: IKOptions | None = None):
         if spec.family != "robosuite" or spec.model_name not in CATALOG:
-            raise UnknownNameError(
-                f"robot '{spec.name}': unknown robosuite model '{spec.model}'; available: "
-                + ", ".join(f"robosuite:{m}" for m in CATALOG)
-            )
+            raise UnknownNameError.of("robosuite model", spec.model, [f"robosuite:{m}" for m in CATALOG],
+                                      context=f"robot '{spec.name}': ")
         self.spec = spec
         self.arm = CATALOG[spec.model_name]
         self.mjcf_path = robot_xml_path(spec.model_name, FOLDERS)
