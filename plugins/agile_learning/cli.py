@@ -15,8 +15,15 @@ from agile_core.errors import UsageError
 def _task(name: str):
     from agile_core.registry import default_registry
 
-    task = default_registry().task(name)
+    from agile_core.errors import AgileError
+    from agile_core.interfaces import LearnableTask
+
+    reg = default_registry()
+    task = reg.task(name)
     task.ppo  # noqa: B018 - validate task.yaml now: a broken file is a one-line error
+    if not isinstance(task, LearnableTask):
+        raise AgileError(f"task '{name}' (plugin '{reg.task_plugin[name]}') is not learnable: it lacks the "
+                         "LearnableTask members (goal_cloud_box_m, env, ppo, …; see docs/plugins.md)")
     return task
 
 
