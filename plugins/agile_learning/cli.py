@@ -20,7 +20,7 @@ def _task(name: str):
 
     reg = default_registry()
     task = reg.task(name)
-    task.ppo  # noqa: B018 - validate task.yaml now: a broken file is a one-line error
+    # The protocol check reads every member, so a broken task.yaml is a one-line error here, before any work.
     if not isinstance(task, LearnableTask):
         raise AgileError(f"task '{name}' (plugin '{reg.task_plugin[name]}') is not learnable: it lacks the "
                          "LearnableTask members (goal_cloud_box_m, env, ppo, …; see docs/plugins.md)")
