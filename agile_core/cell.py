@@ -63,8 +63,9 @@ def nominal_for(task, policy: Path | None = None, registry: Registry | None = No
     return path
 
 
-def _pose_summary(T: np.ndarray) -> list[float]:
-    return [*map(float, T[:3, 3]), yaw_deg(T)]
+def _pose_summary(T: np.ndarray) -> dict:
+    """The report's target_pose: {"pos_m": [x, y, z], "yaw_deg"}, as in ``agile reach --json``."""
+    return {"pos_m": [float(v) for v in T[:3, 3]], "yaw_deg": yaw_deg(T)}
 
 
 def _choose(scores: Sequence[Score]) -> str | None:

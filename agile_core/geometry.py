@@ -69,19 +69,32 @@ def yaw_deg(T) -> float:
     return float(np.degrees(np.arctan2(T[1, 0], T[0, 0])))
 
 
+MAX_PART_DISTANCE_M = 5.0  # a part farther from the cell origin than this is a unit mistake, not a cell
+
+
 def parse_target_pose(text: str) -> np.ndarray:
     """``"x,y,z[,yaw_deg]"`` (metres, degrees about the cell z axis) -> T_world_part (4, 4).
 
-    Raises ValueError with the offending text; the CLI turns it into a usage error.
+    Raises ValueError with the offending text and, for a part farther than
+    MAX_PART_DISTANCE_M from the cell origin, the likely cause (millimetres);
+    the CLI turns it into a usage error.
     """
+    shown = text if len(text) <= 80 else text[:77] + "..."
     parts = [p.strip() for p in text.split(",")]
     if len(parts) not in (3, 4):
-        raise ValueError(f"--target-pose '{text}': expected x,y,z or x,y,z,yaw_deg (metres, degrees)")
+        raise ValueError(f"--target-pose '{shown}': expected x,y,z or x,y,z,yaw_deg (metres, degrees)")
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise ValueError(f"--target-pose '{text}': every value must be a number, e.g. 0.5,0,0.1,30") from None
+        raise ValueError(f"--target-pose '{shown}': every value must be a number, e.g. 0.5,0,0.1,30") from None
     if not all(np.isfinite(values)):
-        raise ValueError(f"--target-pose '{text}': values must be finite")
+        raise ValueError(f"--target-pose '{shown}': values must be finite")
+    distance_m = float(np.linalg.norm(values[:3]))
+    if distance_m > MAX_PART_DISTANCE_M:
+        metres = ",".join(f"{v * 1e-3:g}" for v in values[:3]) + (f",{values[3]:g}" if len(values) == 4 else "")
+        raise ValueError(
+            f"--target-pose '{shown}': the part would be {distance_m:.4g} m from the cell origin (more than "
+            f"{MAX_PART_DISTANCE_M:g} m): millimetres in a metres field? {metres} if so"
+        )
     yaw = values[3] if len(values) == 4 else 0.0
     return pose_to_matrix(values[:3], [0.0, 0.0, yaw])

@@ -8,6 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from agile_core import boundary
+from agile_core.atomic import atomic_output
 from agile_core.colors import COLORS
 from agile_core.interfaces import BeliefEvaluator, StepEvaluator
 
@@ -49,24 +50,52 @@ def step_beliefs(run) -> dict[str, np.ndarray]:
     return run.extras["step_beliefs"]
 
 
-def plot_runs(runs: Sequence, path: Path) -> None:
-    """One row per task, one column per plane: G per step for every feasible robot (PNG, atomic)."""
+def plot_runs(runs: Sequence, path: Path, assigned: dict[str, str | None] | None = None) -> None:
+    """One row per task, one column per plane: G per step for every feasible robot (PNG, atomic).
+
+    ``assigned`` {task: robot} (``agile allocate --assign``): see :func:`figure`.
+    """
+    import matplotlib.pyplot as plt
+
+    fig = figure(runs, assigned)
+    try:
+        with atomic_output(Path(path)) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+
+
+def panel_robot(run, assigned: dict[str, str | None] | None) -> tuple[str | None, str]:
+    """(the robot a task's panels draw solid, their label): the plan's robot with ``assigned``, else the chosen."""
+    best = run.report.chosen
+    if assigned is None:
+        return best, f"chosen: {best or 'nobody'}"
+    robot = assigned.get(run.report.task)
+    return robot, f"assigned: {robot or 'nobody'}" + (f" (individual best: {best})" if best != robot else "")
+
+
+def figure(runs: Sequence, assigned: dict[str, str | None] | None = None):
+    """The matplotlib figure of :func:`plot_runs` (the caller closes it).
+
+    Each panel's title names the task and the robot it marks (solid line): with ``assigned`` {task: robot}
+    the robot the assignment plan gave that task, else the task's individual best.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    path = Path(path)
     fig, axes = plt.subplots(len(runs), 2, figsize=(11, 3.2 * len(runs)), squeeze=False, sharex="row")
     for row, run in zip(axes, runs):
         series = step_scores(run)
         names = [r.spec.name for r in run.robots]
+        marked, label = panel_robot(run, assigned)
         for p, ax in enumerate(row):
             for name, g in series.items():
                 color = np.array(COLORS[names.index(name) % len(COLORS)]) / 255
-                style = "-" if name == run.report.chosen else "--"
+                style = "-" if name == marked else "--"
                 ax.plot(np.arange(1, g.shape[1] + 1), g[p], style, color=color, label=name)
-            ax.set_title(f"{run.report.task} — plane {p} (normal = PC{p + 1})")
+            ax.set_title(f"{run.report.task} ({label}) — plane {p} (normal = PC{p + 1})", fontsize=9)
             ax.set_xlabel("path step τ")
             ax.set_ylabel("G_τ (risk + ambiguity)")
             ax.grid(alpha=0.3)
@@ -74,9 +103,6 @@ def plot_runs(runs: Sequence, path: Path) -> None:
                 ax.text(0.5, 0.5, f"evaluator '{run.report.evaluator}' has no per-step G", ha="center",
                         transform=ax.transAxes)
             elif p == 0:
-                ax.legend(title=f"chosen: {run.report.chosen}")
+                ax.legend(title=label)
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    return fig

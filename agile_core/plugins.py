@@ -8,10 +8,15 @@ Sources, in load order:
 ``AGILE_LOAD_PLUGINS`` is an allow-list (comma-separated plugin names); set it
 to an empty string to load none. A plugin that fails to import is recorded in
 :attr:`PluginHost.failures` with its name and error; the rest keep working.
+
+A likely user mistake that loads fine but not as meant (an ``AGILE_PLUGINS_PATH``
+folder that does not exist, an allow-list naming no installed plugin) is a
+line in :attr:`PluginHost.warnings`, with a did-you-mean; the CLI prints them.
 """
 
 from __future__ import annotations
 
+import difflib
 import importlib.metadata as md
 import importlib.util
 import os
@@ -67,17 +72,36 @@ class PluginHost:
         self.pm.add_hookspecs(hookspecs)
         self.infos: dict[str, PluginInfo] = {}
         self.failures: list[PluginFailure] = []
+        self.warnings: list[str] = []
+        self._available: set[str] = set()  # every plugin name seen, loaded or not
         allow = _allow_list()
         if entry_points:
             self._load_entry_points(allow)
-        dirs = list(dropin_dirs or [])
-        dirs += [Path(p) for p in os.environ.get(DROPIN_ENV, "").split(os.pathsep) if p]
-        for d in dirs:
-            self._load_dropins(d, allow)
+        for d in dropin_dirs or []:
+            self._load_dropins(Path(d), allow)
+        for p in os.environ.get(DROPIN_ENV, "").split(os.pathsep):
+            if not p:
+                continue
+            if not Path(p).is_dir():
+                what = "does not exist" if not Path(p).exists() else "is not a directory"
+                self.warnings.append(f"{DROPIN_ENV}: folder '{p}' {what}; no drop-in plugins loaded from it")
+                continue
+            self._load_dropins(Path(p), allow)
+        if allow is not None:
+            self._check_allow_list(allow)
+
+    def _check_allow_list(self, allow: set[str]) -> None:
+        available = sorted(self._available)
+        for name in sorted(allow - self._available):
+            close = difflib.get_close_matches(name, available, n=1, cutoff=0.6)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            self.warnings.append(f"{ALLOW_ENV} names '{name}', which is no installed plugin; {hint}"
+                                 f"available: {', '.join(available) or 'none'}")
 
     # -- loading -------------------------------------------------------------
     def _load_entry_points(self, allow: set[str] | None) -> None:
         for ep in sorted(md.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+            self._available.add(ep.name)
             if allow is not None and ep.name not in allow:
                 continue
             if ep.name in self.infos:
@@ -96,6 +120,7 @@ class PluginHost:
             return
         for path in sorted(folder.glob("*.py")):
             name = path.stem
+            self._available.add(name)
             if allow is not None and name not in allow:
                 continue
             try:

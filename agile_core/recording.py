@@ -13,11 +13,12 @@ from typing import Sequence
 
 import numpy as np
 
-
-GAP_STEPS = 5  # empty steps between two tasks on the timeline
+from agile_core.atomic import atomic_output
 from agile_core.colors import COLORS
 from agile_core.interfaces import RobotVisuals
 from agile_core.plotting import step_beliefs, step_scores
+
+GAP_STEPS = 5  # empty steps between two tasks on the timeline
 
 
 def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -25,7 +26,7 @@ def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
     return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
 
 
-def _log_geoms(rr, rec, entity: str, geoms: list[dict], color) -> None:
+def _log_geoms(rr, rec, entity: str, geoms: list[dict], color, static: bool = False) -> None:
     """Task primitives (MuJoCo size semantics) under ``entity``, in its body frame."""
     for g in geoms:
         path = f"{entity}/{g['name']}"
@@ -35,16 +36,16 @@ def _log_geoms(rr, rec, entity: str, geoms: list[dict], color) -> None:
         kind = g["type"]
         if kind == "box":
             rec.log(path, rr.Boxes3D(half_sizes=[size[:3]], centers=center, quaternions=quat, colors=[color],
-                                     fill_mode="solid"))
+                                     fill_mode="solid"), static=static)
         elif kind == "cylinder":
             rec.log(path, rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], centers=center, quaternions=quat,
-                                         colors=[color], fill_mode="solid"))
+                                         colors=[color], fill_mode="solid"), static=static)
         elif kind == "capsule":
             rec.log(path, rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=center,
-                                        quaternions=quat, colors=[color]))
+                                        quaternions=quat, colors=[color]), static=static)
         elif kind == "sphere":
             rec.log(path, rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], centers=center, colors=[color],
-                                          fill_mode="solid"))
+                                          fill_mode="solid"), static=static)
 
 
 def _robot_visuals(model):
@@ -52,14 +53,24 @@ def _robot_visuals(model):
     return model.visual_meshes() if isinstance(model, RobotVisuals) else None
 
 
-def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
-    """Write ``runs`` (``agile_core.cell.TaskRun``) to ``path`` (.rrd), atomically."""
+def record_runs(runs: Sequence, path: Path, *, meshes: bool = True, assigned: dict | None = None) -> None:
+    """Write ``runs`` (``agile_core.cell.TaskRun``) to ``path`` (.rrd), atomically.
+
+    ``assigned`` {task: robot} (``--assign``): the decision log names the plan's robot for each task.
+    """
     import rerun as rr
 
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    rec = rr.RecordingStream("agile", make_default=False, make_thread_default=False)
-    rec.save(str(tmp))
+    with atomic_output(Path(path)) as tmp:
+        rec = rr.RecordingStream("agile", make_default=False, make_thread_default=False)
+        rec.save(tmp)
+        try:
+            _record(rr, rec, runs, meshes, assigned)
+            rec.flush()
+        finally:
+            rec.disconnect()  # stop rerun's writer before the file is renamed or removed
+
+
+def _record(rr, rec, runs: Sequence, meshes: bool, assigned: dict | None) -> None:
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.send_blueprint(_blueprint(runs))
 
@@ -71,10 +82,15 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
     mesh_sets = {}
     for i, (name, (robot, model)) in enumerate(robots.items()):
         vis = _robot_visuals(model) if meshes else None
-        if vis is not None:
+        if vis is not None and len(vis.names):
             mesh_sets[name] = vis
-            for geom_name, mesh_file in zip(vis.names, vis.mesh_paths):
-                rec.log(f"world/robots/{name}/links/{geom_name}", rr.Asset3D(path=mesh_file), static=True)
+            shapes = getattr(vis, "shapes", None) or [None] * len(vis.names)
+            for geom_name, mesh_file, shape in zip(vis.names, vis.mesh_paths, shapes):
+                entity = f"world/robots/{name}/links/{geom_name}"
+                if mesh_file:
+                    rec.log(entity, rr.Asset3D(path=mesh_file), static=True)
+                elif shape is not None:
+                    _log_geoms(rr, rec, entity, [{**shape, "name": "shape"}], (170, 170, 180), static=True)
         base = robot.spec.base.matrix()
         rec.log(f"world/robots/{name}/base", rr.Transform3D(translation=base[:3, 3], mat3x3=base[:3, :3]),
                 static=True)
@@ -117,14 +133,14 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True) -> None:
                                 rr.Transform3D(translation=P[:3, 3], mat3x3=P[:3, :3]))
         _log_evaluation(rr, rec, run, offset)
         rec.set_time("step", sequence=offset + n - 1)
-        rec.log("log", rr.TextLog(_choice_text(run.report), level="INFO"))
+        text = _choice_text(run.report)
+        if assigned is not None:
+            text = f"{task}: assigned {assigned.get(task) or 'nobody'} (joint plan); " + text
+        rec.log("log", rr.TextLog(text, level="INFO"))
         if i_run < len(runs) - 1:  # the last task stays on screen at the end of the timeline
             rec.set_time("step", sequence=offset + n + GAP_STEPS - 1)
             rec.log(root, rr.Clear(recursive=True))
         offset += n + GAP_STEPS
-    rec.flush()
-    rec.disconnect()
-    tmp.replace(path)
 
 
 def _blueprint(runs):

@@ -23,6 +23,15 @@ class RobotReport(BaseModel):
     source: str = Field(default="", description="robot YAML file")
 
 
+class TargetPose(BaseModel):
+    """Where the part is, in the same shape in ``agile allocate --json`` and ``agile reach --json``."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    pos_m: list[float] = Field(description="part position x, y, z in the cell frame (m)")
+    yaw_deg: float = Field(description="part yaw about the cell z axis (deg)")
+
+
 class AllocationReport(BaseModel):
     """One task's allocation: every candidate robot and the chosen one (None if no robot can do it)."""
 
@@ -32,12 +41,13 @@ class AllocationReport(BaseModel):
     evaluator: str
     chosen: str | None
     robots: list[RobotReport]
-    target_pose: list[float] = Field(description="measured part pose x, y, z (m), yaw (deg)")
+    target_pose: TargetPose = Field(description="measured part pose: pos_m (x, y, z in m), yaw_deg")
     realization: str = Field(description="Δx model: static (paper) or configuration")
     localization_mm: float = Field(default=0.0, description="part-localization error added to every robot's (0 = paper)")
     policy_sha256: str = ""
     path_points: int = 0
-    elapsed_ms: float = 0.0
+    elapsed_ms: float = Field(default=0.0, description="wall-clock time of the allocation; only in "
+                              "`agile allocate --json --timings`, so that the default JSON is reproducible")
 
 
 class AssignmentEntry(BaseModel):

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
 
-import yaml
 from pydantic import ValidationError
 
-from agile_core.errors import ConfigError, UnknownNameError
+from agile_core.errors import ConfigError, UnknownNameError, UsageError
 from agile_core.locations import PROJECT_ROOT
-from agile_core.robot_spec import RobotSpec
+from agile_core.robot_spec import RobotSpec, implausible
+from agile_core.safe_yaml import read_mapping
 
 ROBOTS_ENV = "AGILE_ROBOTS_PATH"
 
@@ -41,35 +41,35 @@ def robot_dirs(extra: Iterable[Path] = ()) -> list[Path]:
     return out
 
 
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def format_validation_error(where: str, exc: ValidationError) -> str:
     """First pydantic error as '<file>: <field>: <problem>'."""
-    err = exc.errors()[0]
+    err = exc.errors(include_url=False)[0]
     loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
     if err["type"] == "extra_forbidden":
         fields = ", ".join(RobotSpec.model_fields) if len(err["loc"]) == 1 else "pos_m, rpy_deg"
         return f"{where}: unknown field '{loc}'; valid fields: {fields}"
     if err["type"] == "missing":
         return f"{where}: {loc}: required field is missing"
-    return f"{where}: {loc}: {err['msg'].lower()}, got {err.get('input')!r}"
+    return f"{where}: {loc}: {err['msg'].lower()}, got {_short(err.get('input'))}"
 
 
 def load_robot_file(path: Path, model_names: Iterable[str] | None = None) -> RobotSpec:
+    """A robot YAML -> RobotSpec: safe YAML, the model's types, plausible values, a known model."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}: malformed YAML{at}: {problem}") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a mapping of robot fields (name, model, ...), got {type(data).__name__}")
+    data = read_mapping(path, "robot (name, model, ...)")
     try:
         spec = RobotSpec.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(str(path), exc)) from None
+    problems = implausible(spec)
+    if problems:
+        field, why = problems[0]
+        raise ConfigError(f"{path}: {field}: {why}")
     if model_names is not None:
         names = sorted(model_names)
         if spec.model not in names:
@@ -77,16 +77,33 @@ def load_robot_file(path: Path, model_names: Iterable[str] | None = None) -> Rob
     return spec
 
 
+def _robot_files(folder: Path) -> list[Path]:
+    return sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")])
+
+
+def _check_folder(folder: Path, flag: str) -> None:
+    """A folder the user named (``--robots-dir``, ``AGILE_ROBOTS_PATH``) must exist and hold robot files."""
+    if not folder.is_dir():
+        what = "no such directory" if not folder.exists() else "not a directory"
+        raise ConfigError(f"{flag} {folder}: {what}; create it or fix the path")
+    if not _robot_files(folder):
+        raise ConfigError(f"{flag} {folder}: no robot files (*.yaml, *.yml) in it; "
+                          "see `agile schema robot` for the format")
+
+
 def load_robots(extra_dirs: Iterable[Path] = (), model_names: Iterable[str] | None = None) -> dict[str, LoadedRobot]:
-    """Every robot from the search path, by name. Raises on the first bad file."""
+    """Every robot from the search path, by name. Raises on the first bad file or named folder."""
     model_names = None if model_names is None else list(model_names)
+    extra = [Path(p) for p in extra_dirs]
+    for d in [Path(p) for p in os.environ.get(ROBOTS_ENV, "").split(os.pathsep) if p]:
+        _check_folder(d, ROBOTS_ENV)
+    for d in extra:
+        _check_folder(d, "--robots-dir")
     robots: dict[str, LoadedRobot] = {}
-    for folder in robot_dirs(extra_dirs):
-        if not folder.exists():
-            if folder in [Path(p) for p in extra_dirs]:
-                raise ConfigError(f"--robots-dir {folder}: no such directory")
-            continue
-        for path in sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]):
+    for folder in robot_dirs(extra):
+        if not folder.is_dir():
+            continue  # the project's robots/ may be absent in an installed copy
+        for path in _robot_files(folder):
             spec = load_robot_file(path, model_names)
             if spec.name in robots:
                 raise ConfigError(
@@ -103,6 +120,9 @@ def select_robots(robots: dict[str, LoadedRobot], names: str | None) -> list[Loa
         chosen = list(robots.values())
     else:
         wanted = [n.strip() for n in names.split(",") if n.strip()]
+        twice = sorted({n for n in wanted if wanted.count(n) > 1})
+        if twice:
+            raise UsageError(f"--robots '{names}': robot '{twice[0]}' is named more than once; name each robot once")
         unknown = [n for n in wanted if n not in robots]
         if unknown:
             raise UnknownNameError.of("robot", unknown[0], robots)

@@ -10,16 +10,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Any, Mapping
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from agile_core.errors import ConfigError, UnknownNameError
+from agile_core.safe_yaml import read_mapping
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class GeometrySection(BaseModel):
@@ -89,7 +89,7 @@ class PPOSettings(_Strict):
 class TaskSpec(_Strict):
     """One assembly task, as written in ``tasks/<name>/task.yaml``."""
 
-    model_config = ConfigDict(extra="forbid", title="agile task")
+    model_config = ConfigDict(extra="forbid", title="agile task", allow_inf_nan=False)
 
     name: str = Field(pattern=r"^[A-Za-z][A-Za-z0-9_\-]*$")
     description: str = ""
@@ -114,17 +114,8 @@ def _one_line(path: Path, exc: ValidationError, model: type[BaseModel], prefix: 
 
 
 def read_yaml_mapping(path: Path, what: str) -> dict:
-    """A YAML file that must hold a mapping, read with the safe loader; problems are one-line ConfigErrors."""
-    path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_bytes())
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of {what} fields, got {type(raw).__name__}")
-    return raw
+    """A YAML file that must hold a mapping, read with the safe loader (bounded: see agile_core.safe_yaml)."""
+    return read_mapping(path, what)
 
 
 def load_task_spec(path: Path, kinds: Mapping[str, Any]) -> tuple[TaskSpec, BaseModel]:

@@ -143,7 +143,7 @@ def test_goal_cloud_intersecting_part_is_rejected(tmp_path):
 def test_bad_yaml_and_schema_cli(tmp_path, cli):
     p = tmp_path / "task.yaml"
     p.write_text("name: [unclosed\n")
-    with pytest.raises(ConfigError, match="not valid YAML"):
+    with pytest.raises(ConfigError, match="malformed YAML"):
         load_task_spec(p, {})
     r = cli("schema", "task")
     assert r.exit_code == 0 and '"goal_cloud"' in r.output and '"additionalProperties": false' in r.output

@@ -7,9 +7,10 @@ import time
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
 import typer
 
-from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table
+from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table, yes_no
 from agile_core.errors import UsageError
 
 
@@ -26,16 +27,44 @@ def _check_writable(path: Optional[Path], suffix: str, flag: str) -> None:
         raise UsageError(f"{flag} {path}: not writable")
 
 
+MAX_OPTION_CHARS = 200  # an evaluator option is a number, a word or a flag
+
+
 def parse_options(items: Optional[list[str]]) -> dict:
-    """``["threshold=150", "inner=aif"]`` -> {"threshold": 150, "inner": "aif"} (values read as YAML scalars)."""
+    """``["threshold=150", "inner=aif"]`` -> {"threshold": 150, "inner": "aif"} (values read as YAML scalars).
+
+    A value must be one scalar (number, string, true/false, null): anything else (a list, a mapping,
+    an alias, text the YAML reader rejects) is a usage error naming the option.
+    """
     import yaml
 
     options = {}
     for item in items or []:
         key, sep, value = item.partition("=")
+        shown = item if len(item) <= 60 else item[:57] + "..."
         if not sep or not key.strip():
-            raise UsageError(f"--evaluator-option '{item}': expected KEY=VALUE, e.g. threshold=150")
-        options[key.strip()] = yaml.safe_load(value)
+            raise UsageError(f"--evaluator-option '{shown}': expected KEY=VALUE, e.g. threshold=150")
+        key = key.strip()
+        if not key.isidentifier():
+            raise UsageError(f"--evaluator-option '{shown}': key '{key[:40]}' is not an option name "
+                             "(letters, digits, _), e.g. threshold=150")
+        if key in options:
+            raise UsageError(f"--evaluator-option {key}: given twice; give each option once")
+        if len(value) > MAX_OPTION_CHARS:
+            raise UsageError(f"--evaluator-option {key}: value of {len(value)} characters is longer than "
+                             f"{MAX_OPTION_CHARS}; an option is one number, word or flag")
+        try:
+            parsed = yaml.safe_load(value) if value.strip() else value
+        except (yaml.YAMLError, ValueError, OverflowError, RecursionError):
+            parsed = value  # not YAML: the plain text, checked by the evaluator's option types
+        if isinstance(parsed, (list, dict, set, tuple)):
+            raise UsageError(f"--evaluator-option {key}={value[:40]}: expected one value (a number, word or "
+                             f"true/false), got a {type(parsed).__name__}")
+        if isinstance(parsed, float) and not np.isfinite(parsed):
+            raise UsageError(f"--evaluator-option {key}={value}: must be a finite number")
+        if not isinstance(parsed, (str, int, float, bool, type(None))):  # e.g. a YAML date
+            parsed = value
+        options[key] = parsed
     return options
 
 
@@ -43,15 +72,29 @@ def _fmt(v, spec: str) -> str:
     return "—" if v is None else format(v, spec)
 
 
+def score_texts(values: list[float | None], min_digits: int = 4, max_digits: int = 12) -> list[str]:
+    """Scores as text with the fewest significant digits (>= min_digits) that keep different scores different."""
+    finite = [v for v in values if v is not None]
+    digits = min_digits
+    while digits < max_digits:
+        texts = {v: format(v, f".{digits}g") for v in finite}
+        if len(set(texts.values())) == len(set(finite)):
+            break
+        digits += 1
+    return ["—" if v is None else format(v, f".{digits}g") for v in values]
+
+
 def print_allocation(report) -> None:
     rows = []
-    for r in report.robots:
+    scores = score_texts([r.score for r in report.robots])
+    for r, score in zip(report.robots, scores):
         mark = "★" if r.name == report.chosen else ""
         rows.append([
-            f"{mark}{r.name}", "yes" if r.feasible else "no", _fmt(r.score, ".1f"), _fmt(r.probability, ".3f"),
+            f"{mark}{r.name}", yes_no(r.feasible), score, _fmt(r.probability, ".3f"),
             _fmt(r.dx_mm, ".4f"), "; ".join(r.reasons),
         ])
-    pose = ", ".join(f"{v:g}" for v in report.target_pose)
+    pos, yaw = report.target_pose.pos_m, report.target_pose.yaw_deg
+    pose = ", ".join(f"{v:g}" for v in [*pos, yaw])
     print_table(
         report.task,
         ["robot", "feasible", "G" if report.evaluator == "aif" else "score", "σ(−G)", "Δx mm", "reasons"],
@@ -62,17 +105,29 @@ def print_allocation(report) -> None:
     typer.echo(f"{report.task}: " + (f"chosen {report.chosen}" if report.chosen else "no robot can do this task"))
 
 
-def _write_outputs(runs, record: Optional[Path], plot: Optional[Path]) -> None:
+def _write_outputs(runs, record: Optional[Path], plot: Optional[Path], assigned: Optional[dict] = None) -> None:
     if record is not None:
         from agile_core.recording import record_runs
 
-        record_runs(runs, record)
+        record_runs(runs, record, assigned=assigned)
         typer.echo(f"recording: {record}", err=True)
     if plot is not None:
         from agile_core.plotting import plot_runs
 
-        plot_runs(runs, plot)
+        plot_runs(runs, plot, assigned=assigned)
         typer.echo(f"plot: {plot}", err=True)
+
+
+def report_json(report, timings: bool) -> dict:
+    """An AllocationReport or AssignmentReport as JSON data; wall-clock figures only with ``timings``.
+
+    Without them, identical inputs give byte-identical output.
+    """
+    if timings:
+        return report.model_dump()
+    if hasattr(report, "allocations"):
+        return report.model_dump(exclude={"allocations": {"__all__": {"elapsed_ms"}}})
+    return report.model_dump(exclude={"elapsed_ms"})
 
 
 def register(app: typer.Typer) -> None:
@@ -92,14 +147,22 @@ def register(app: typer.Typer) -> None:
         ),
         policy: Optional[Path] = typer.Option(None, "--policy", help="policy file to roll out instead of the shipped nominal path (one task)"),
         assign: bool = typer.Option(False, "--assign", help="assign the tasks jointly to the cell's robots"),
-        capacity: int = typer.Option(1, "--capacity", min=1, help="with --assign: tasks one robot may take"),
+        capacity: Optional[int] = typer.Option(
+            None, "--capacity", min=1, help="with --assign: tasks one robot may take (default 1)"
+        ),
         record: Optional[Path] = typer.Option(None, "--record", help="write a rerun recording (.rrd)"),
         plot: Optional[Path] = typer.Option(None, "--plot", help="write a G-over-path figure (.png)"),
         json_out: bool = JsonOpt,
+        timings: bool = typer.Option(False, "--timings", help="with --json: include elapsed_ms (wall clock; "
+                                     "without it the JSON is the same byte for byte on every run)"),
     ) -> None:
         """Choose the best robot for each task (paper eq. 11) and explain why."""
         from agile_core.cell import Cell
 
+        if capacity is not None and not assign:
+            raise UsageError(f"--capacity {capacity}: only applies to a joint assignment; add --assign, "
+                             "or drop --capacity")
+        capacity = 1 if capacity is None else capacity
         _check_writable(record, ".rrd", "--record")
         _check_writable(plot, ".png", "--plot")
         if policy is not None and len(tasks) != 1:
@@ -109,25 +172,28 @@ def register(app: typer.Typer) -> None:
         runs = [cell.run(t, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
                          realization=realization, policy=policy, localization_mm=localization_mm)
                 for t in tasks]
-        _write_outputs(runs, record, plot)
         if assign:
             result = cell.assign(runs, capacity)
+            _write_outputs(runs, record, plot, assigned={e.task: e.robot for e in result.plan})
             if json_out:
-                echo_json(result.model_dump())
+                echo_json(report_json(result, timings))
                 return
             for run in runs:
                 print_allocation(run.report)
+            texts = score_texts([v for e in result.plan for v in (e.score, e.individual_best_score)])
             print_table(
                 f"assignment (each robot ≤ {capacity} task{'s' if capacity > 1 else ''})",
                 ["task", "robot", "score", "individual best", "its score"],
-                [[e.task, e.robot or "—", _fmt(e.score, ".4g"), e.individual_best or "—",
-                  _fmt(e.individual_best_score, ".4g")] for e in result.plan],
+                [[e.task, e.robot or "—", texts[2 * i], e.individual_best or "—", texts[2 * i + 1]]
+                 for i, e in enumerate(result.plan)],
             )
             typer.echo(f"total score {result.total_score:.6g} (individual bests {result.individual_total_score:.6g})")
             return
+        _write_outputs(runs, record, plot)
         reports = [r.report for r in runs]
         if json_out:
-            echo_json(reports[0].model_dump() if len(reports) == 1 else [r.model_dump() for r in reports])
+            docs = [report_json(r, timings) for r in reports]
+            echo_json(docs[0] if len(docs) == 1 else docs)
             return
         for r in reports:
             print_allocation(r)

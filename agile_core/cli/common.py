@@ -36,5 +36,10 @@ def print_table(title: str, columns: list[str], rows: list[list[Any]], caption: 
     _console().print(table)
 
 
+def yes_no(flag: bool) -> str:
+    """The one wording of a yes/no column in every table (reach, allocate, validate, simulate)."""
+    return "yes" if flag else "no"
+
+
 def robots_dirs(values: Optional[list[Path]]) -> list[Path]:
     return list(values or [])

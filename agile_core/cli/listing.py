@@ -49,7 +49,7 @@ def register(app: typer.Typer) -> None:
         ]
         failures = [{"name": f.name, "source": f.source, "stage": f.stage, "error": f.error} for f in reg.failures]
         if json_out:
-            echo_json({"plugins": items, "failures": failures})
+            echo_json({"plugins": items, "failures": failures, "warnings": list(reg.host.warnings)})
             return
         print_table(
             "plugins",

@@ -46,7 +46,10 @@ def build_app() -> typer.Typer:
         importlib.import_module(name).register(app)
     from agile_core.registry import default_registry
 
-    default_registry().host.call_each("agile_register_commands", app=app)
+    host = default_registry().host
+    host.call_each("agile_register_commands", app=app)
+    for warning in host.warnings:  # a mistyped AGILE_LOAD_PLUGINS or AGILE_PLUGINS_PATH must not pass in silence
+        typer.echo(f"warning: {warning}", err=True)
     return app
 
 

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table
+from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table, yes_no
 
 
 def register(app: typer.Typer) -> None:
@@ -42,7 +42,7 @@ def register(app: typer.Typer) -> None:
                 [
                     r["name"],
                     r["model"],
-                    "yes" if r["feasible"] else "NO",
+                    yes_no(r["feasible"]),
                     f"{r['max_residual_mm']:.4f}",
                     f"{r['min_manipulability']:.4f}",
                     "; ".join(r["reasons"]) or "-",

@@ -22,6 +22,7 @@ the lateral error, which is what the evaluator claims to predict.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import mujoco
@@ -158,6 +159,21 @@ def _add_geoms(spec, body, geoms: list[dict], contype: int, conaffinity: int, fr
         )
 
 
+def _compile(spec) -> mujoco.MjModel:
+    """``spec.compile()``; a robot visual mesh MuJoCo finds too thin for a volume (Sawyer's ``head_1``)
+    gets shell inertia instead, as MuJoCo's message suggests, and the spec is compiled again."""
+    for _ in range(len(spec.meshes) + 1):
+        try:
+            return spec.compile()
+        except ValueError as exc:
+            m = re.search(r"mesh volume is too small: (\S+)", str(exc))
+            mesh = spec.mesh(m.group(1)) if m else None
+            if mesh is None or mesh.inertia == mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL:
+                raise
+            mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
+    return spec.compile()
+
+
 def build_scene(
     model_name: str,
     T_world_base: np.ndarray,
@@ -211,7 +227,7 @@ def build_scene(
                chamfer_m=chamfer_m)
     obj.add_site(name="object_frame", pos=[0, 0, 0], size=[0.002, 0.002, 0.002])
 
-    model = spec.compile()
+    model = _compile(spec)
     data = mujoco.MjData(model)
     jnames = [PREFIX + n for n in robot.joints] if not robot.joints[0].startswith(PREFIX) else list(robot.joints)
     jids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n) for n in jnames]

@@ -7,6 +7,19 @@ import numpy as np
 from agile_robosuite.ik import IKOptions
 
 
+def beyond(value: float, limit: float, decimals: int = 2, style: str = "f") -> tuple[str, str]:
+    """(value, limit) as text with enough decimals that a value past the limit never prints equal to it.
+
+    0.3504 against 0.35 prints "0.3504" and "0.35", not "0.35 … (> 0.35)".
+    """
+    limit_text = f"{limit:g}"
+    for d in range(decimals, 12):
+        text = format(value, f".{d}{style}")
+        if float(text) != float(limit_text) or value == limit:
+            return text, limit_text
+    return repr(float(value)), limit_text
+
+
 def _steps_text(steps: np.ndarray) -> str:
     return f" (and {len(steps) - 1} more steps)" if len(steps) > 1 else ""
 
@@ -53,18 +66,17 @@ def path_verdict(
     singular = np.flatnonzero(ok & (manipulability < opts.min_manipulability))
     if len(singular):
         k = int(singular[0])
-        reasons.append(
-            f"{robot}: near a singularity at step {k}: manipulability {manipulability[k]:.2e} "
-            f"< {opts.min_manipulability:.0e}{_steps_text(singular)}"
-        )
+        value, limit = beyond(manipulability[k], opts.min_manipulability, 2, "e")
+        reasons.append(f"{robot}: near a singularity at step {k}: manipulability {value} < {limit}{_steps_text(singular)}")
 
     if len(q) > 1:
         jump = np.abs(np.diff(q, axis=0)).max(axis=1)  # (n-1,)
         steps = np.flatnonzero(jump > opts.max_joint_step_rad)
         if len(steps):
             k = int(steps[0]) + 1
+            value, limit = beyond(jump[k - 1], opts.max_joint_step_rad)
             reasons.append(
-                f"{robot}: joint path jumps by {jump[k - 1]:.2f} rad at step {k} "
-                f"(> {opts.max_joint_step_rad} rad; IK switched branch){_steps_text(steps)}"
+                f"{robot}: joint path jumps by {value} rad at step {k} "
+                f"(> {limit} rad; IK switched branch){_steps_text(steps)}"
             )
     return not reasons, reasons
