@@ -41,11 +41,12 @@ def temp_path_for(path: Path) -> str:
 def atomic_output(path: Path) -> Iterator[str]:
     """``with atomic_output(p) as tmp: write(tmp)`` -> ``p`` appears only once ``write`` returned."""
     path = Path(path)
-    tmp = temp_path_for(path)
     previous = None
     if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)  # before the temporary exists
+    tmp = None
     try:
+        tmp = temp_path_for(path)
         yield tmp
         os.replace(tmp, path)
     except _Terminated:
@@ -59,6 +60,8 @@ def atomic_output(path: Path) -> Iterator[str]:
             signal.signal(signal.SIGTERM, previous)
 
 
-def _remove(tmp: str) -> None:
+def _remove(tmp: str | None) -> None:
+    if tmp is None:
+        return
     with contextlib.suppress(FileNotFoundError):
         os.unlink(tmp)

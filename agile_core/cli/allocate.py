@@ -72,7 +72,7 @@ def _fmt(v, spec: str) -> str:
     return "—" if v is None else format(v, spec)
 
 
-def score_texts(values: list[float | None], min_digits: int = 4, max_digits: int = 12) -> list[str]:
+def score_texts(values: list[float | None], min_digits: int = 5, max_digits: int = 12) -> list[str]:
     """Scores as text with the fewest significant digits (>= min_digits) that keep different scores different."""
     finite = [v for v in values if v is not None]
     digits = min_digits

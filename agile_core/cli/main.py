@@ -24,6 +24,10 @@ COMMAND_MODULES = [
 
 class _AgileGroup(typer.core.TyperGroup):
     def invoke(self, ctx):
+        from agile_core.registry import default_registry
+
+        for warning in default_registry().host.warnings:  # a mistyped AGILE_LOAD_PLUGINS or AGILE_PLUGINS_PATH
+            typer.echo(f"warning: {warning}", err=True)
         try:
             return super().invoke(ctx)
         except UsageError as exc:
@@ -46,10 +50,7 @@ def build_app() -> typer.Typer:
         importlib.import_module(name).register(app)
     from agile_core.registry import default_registry
 
-    host = default_registry().host
-    host.call_each("agile_register_commands", app=app)
-    for warning in host.warnings:  # a mistyped AGILE_LOAD_PLUGINS or AGILE_PLUGINS_PATH must not pass in silence
-        typer.echo(f"warning: {warning}", err=True)
+    default_registry().host.call_each("agile_register_commands", app=app)
     return app
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import warnings
 from pathlib import Path
 
 import torch
@@ -95,7 +96,9 @@ def load_torch_file(path: Path, what: str) -> dict:
     if not path.is_file():
         raise ConfigError(f"{path}: no such {what} file")
     try:
-        obj = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch's notice about a foreign pickle protocol is noise in a CLI
+            warnings.simplefilter("ignore")
+            obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - corrupt, truncated or not a torch file
         raise ConfigError(f"{path}: corrupt or unreadable {what} ({_reason(exc)})") from None
     if not isinstance(obj, dict) or obj.get("format") != FORMAT:
