@@ -21,7 +21,7 @@ from agile_core.errors import AgileError, UnknownNameError, UsageError
 from agile_core.geometry import parse_target_pose, yaw_deg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
-from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport
+from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport, TargetPose
 from agile_core.robot_context import DEFAULT_TARGET_POSE, reach_nominal, target_pose_matrix
 from agile_core.robots import LoadedRobot, load_robots, select_robots
 
@@ -63,9 +63,9 @@ def nominal_for(task, policy: Path | None = None, registry: Registry | None = No
     return path
 
 
-def _pose_summary(T: np.ndarray) -> dict:
+def _pose_summary(T: np.ndarray) -> TargetPose:
     """The report's target_pose: {"pos_m": [x, y, z], "yaw_deg"}, as in ``agile reach --json``."""
-    return {"pos_m": [float(v) for v in T[:3, 3]], "yaw_deg": yaw_deg(T)}
+    return TargetPose(pos_m=[float(v) for v in T[:3, 3]], yaw_deg=yaw_deg(T))
 
 
 def _choose(scores: Sequence[Score]) -> str | None:
