@@ -7,12 +7,12 @@ import numpy as np
 from agile_robosuite.ik import IKOptions
 
 
-def beyond(value: float, limit: float, decimals: int = 2, style: str = "f") -> tuple[str, str]:
+def beyond(value: float, limit: float, decimals: int = 2, style: str = "f", limit_format: str = "g") -> tuple[str, str]:
     """(value, limit) as text with enough decimals that a value past the limit never prints equal to it.
 
     0.3504 against 0.35 prints "0.3504" and "0.35", not "0.35 … (> 0.35)".
     """
-    limit_text = f"{limit:g}"
+    limit_text = format(limit, limit_format)
     for d in range(decimals, 12):
         text = format(value, f".{d}{style}")
         if float(text) != float(limit_text) or value == limit:
@@ -66,7 +66,7 @@ def path_verdict(
     singular = np.flatnonzero(ok & (manipulability < opts.min_manipulability))
     if len(singular):
         k = int(singular[0])
-        value, limit = beyond(manipulability[k], opts.min_manipulability, 2, "e")
+        value, limit = beyond(manipulability[k], opts.min_manipulability, 2, "e", ".0e")
         reasons.append(f"{robot}: near a singularity at step {k}: manipulability {value} < {limit}{_steps_text(singular)}")
 
     if len(q) > 1:
