@@ -16,7 +16,10 @@ RobotsDirOpt = typer.Option(
     None, "--robots-dir", help="Extra folder of robot YAML files (repeatable).", exists=False, file_okay=False
 )
 
-
+ExecutorOpt = typer.Option("local", "--executor", help="local (in-process) | process (one worker per core) | ray")
+RayAddressOpt = typer.Option(None, "--ray-address", help="with --executor ray: HOST:PORT of `ray start --head` "
+                             "(default: $RAY_ADDRESS, else a local Ray)")
+WorkersOpt = typer.Option(None, "--workers", min=1, help="with --executor process/ray (local Ray): workers (default: cores)")
 
 def _console() -> Console:
     # Not a terminal (pipes, CI, tests): don't squeeze tables into 80 columns.

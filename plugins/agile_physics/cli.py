@@ -7,7 +7,8 @@ from typing import Optional
 
 import typer
 
-from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table, robots_dirs
+from agile_core.cli.common import (ExecutorOpt, JsonOpt, RayAddressOpt, RobotsDirOpt, WorkersOpt, echo_json,
+                                   print_table, robots_dirs)
 
 
 def _fmt(v, spec: str = ".4g") -> str:
@@ -106,16 +107,21 @@ def register(app: typer.Typer) -> None:
         repeatability_scale: float = RepOpt,
         nominal: Optional[Path] = NominalOpt,
         robots_dir: Optional[list[Path]] = RobotsDirOpt,
+        executor: str = ExecutorOpt,
+        ray_address: Optional[str] = RayAddressOpt,
+        workers: Optional[int] = WorkersOpt,
         json_out: bool = JsonOpt,
     ):
         """Score every robot, simulate it, and test whether the evaluator's ranking predicts the contact forces."""
         from agile_core.cell import Cell
-        from agile_physics.validate import RANK_METRIC, validate
+        from agile_core.executor import make_executor
+        from agile_physics.validate import RANK_METRIC, validate, warm_worker
 
         options = _options(localization_mm, joint_friction, repeatability_scale)
         cell = Cell(robots=robots, robots_dir=robots_dirs(robots_dir))
-        v = validate(cell, task, evaluator=evaluator, target_pose=target_pose, runs=runs, seed=seed, options=options,
-                     nominal=_load_nominal(nominal))
+        with make_executor(executor, workers=workers, ray_address=ray_address, warmup=warm_worker) as ex:
+            v = validate(cell, task, evaluator=evaluator, target_pose=target_pose, runs=runs, seed=seed,
+                         options=options, nominal=_load_nominal(nominal), executor=ex)
         d = v.as_dict()
         if json_out:
             echo_json(d)

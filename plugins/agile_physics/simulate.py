@@ -110,6 +110,7 @@ def simulate_robot(
     options: PhysicsOptions = PhysicsOptions(),
     robot_path: RobotPath | None = None,
     nominal: NominalPath | None = None,
+    run_slice: slice = slice(None),  # which of the ``runs`` seeded runs to do (executors split a robot's runs)
 ) -> RobotSimulation:
     """Run ``runs`` seeded insertions of ``task`` by ``spec``'s robot with the part measured at ``T_world_part``.
 
@@ -146,7 +147,7 @@ def simulate_robot(
     if tol_mm is None:
         tol_mm = float(task.success_tolerance_m) * 1e3
     m = scene.model
-    for run_seed in run_seeds(seed, runs):
+    for run_seed in run_seeds(seed, runs)[run_slice]:
         err = sample_run_errors(
             run_seed,
             spec.repeatability_mm * 1e-3 * options.repeatability_scale,

@@ -19,7 +19,8 @@ robots tie for the physics' best, the evaluator agrees if it chose one of them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from scipy.stats import kendalltau
@@ -135,6 +136,69 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
     return v
 
 
+@dataclass(frozen=True)
+class SimulationItem:
+    """One robot's Monte Carlo runs: the unit of work an executor sends to a worker (picklable)."""
+
+    task: str
+    robot: Any  # agile_core.robots.LoadedRobot
+    T_world_part: np.ndarray  # (4, 4)
+    runs: int
+    seed: int
+    options: PhysicsOptions
+    robot_path: Any  # RobotPath (the driver's IK) or None
+    nominal: Any  # NominalPath, part frame
+    first_run: int = 0  # this item does runs [first_run, last_run) of the robot's seeded runs
+    last_run: int | None = None
+
+
+_WORKER_CACHE: dict[tuple, Any] = {}  # per process: ("task", name) / ("model", spec json) -> object
+
+
+def simulate_item(item: SimulationItem) -> RobotSimulation:
+    """Run one item; a worker builds the task and robot model from the default registry (once per process)."""
+    from agile_core.registry import default_registry
+
+    if ("task", item.task) not in _WORKER_CACHE:
+        _WORKER_CACHE[("task", item.task)] = default_registry().task(item.task)
+    task = _WORKER_CACHE[("task", item.task)]
+    key = ("model", item.robot.spec.model_dump_json())
+    if key not in _WORKER_CACHE:
+        _WORKER_CACHE[key] = default_registry().robot_model(item.robot.spec)
+    return simulate_robot(task, item.robot.spec, _WORKER_CACHE[key], item.T_world_part, runs=item.runs,
+                          seed=item.seed, options=item.options, robot_path=item.robot_path, nominal=item.nominal,
+                          run_slice=slice(item.first_run, item.last_run))
+
+
+def warm_worker() -> None:
+    """Import the physics stack and build the registry in a fresh worker while the driver allocates."""
+    from agile_core.registry import default_registry
+
+    default_registry()
+
+
+def _split(item: SimulationItem, chunks: int) -> list[SimulationItem]:
+    """``item``'s runs in ``chunks`` consecutive slices (same seeds: run i is run i wherever it runs)."""
+    if not (item.robot_path is not None and item.robot_path.feasible) or chunks <= 1:
+        return [item]
+    edges = np.linspace(0, item.runs, min(chunks, item.runs) + 1).round().astype(int)
+    return [replace(item, first_run=int(a), last_run=int(b)) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def _merge(parts: list[RobotSimulation]) -> RobotSimulation:
+    sim = replace(parts[0], runs=[r for p in parts for r in p.runs])
+    if any(not p.feasible for p in parts):  # a chunk whose worker died: the robot is reported failed
+        bad = next(p for p in parts if not p.feasible)
+        sim.feasible, sim.reasons, sim.runs = False, bad.reasons, []
+    return sim
+
+
+def _failed(item: SimulationItem, reason: str) -> RobotSimulation:
+    spec = item.robot.spec
+    return RobotSimulation(item.task, spec.name, spec.stiffness_n_per_m, spec.repeatability_mm, False,
+                           [f"simulation failed: {reason}"])
+
+
 def validate(
     cell,
     task_name: str,
@@ -146,15 +210,32 @@ def validate(
     options: PhysicsOptions = PhysicsOptions(),
     nominal=None,
     progress=None,
+    executor=None,
 ) -> Validation:
-    """Allocate ``task_name`` on ``cell`` (an ``agile_core.cell.Cell``), simulate every feasible robot, compare."""
+    """Allocate ``task_name`` on ``cell`` (an ``agile_core.cell.Cell``), simulate every feasible robot, compare.
+
+    ``executor`` (``agile_core.executor``; default in-process) runs the robots' simulations: the
+    figures are the same under every executor, a robot whose worker died is reported infeasible.
+    """
+    from agile_core.executor import LocalExecutor
+
     run = cell.run(task_name, evaluator=evaluator, target_pose=target_pose, nominal=nominal)
     nominal_part = nominal if nominal is not None else run.task.nominal_path()
-    sims = []
-    for robot, model, path, score in zip(run.robots, run.models, run.paths, run.scores):
-        if progress:
+    items = []
+    for robot, model, path in zip(run.robots, run.models, run.paths):
+        _WORKER_CACHE[("model", robot.spec.model_dump_json())] = model  # in-process items reuse the cell's models
+        items.append(SimulationItem(run.task.name, robot, run.T_world_part, runs, seed, options, path, nominal_part))
+    _WORKER_CACHE[("task", run.task.name)] = run.task
+    if progress:
+        for robot in run.robots:
             progress(robot.spec.name)
-        sims.append(simulate_robot(run.task, robot.spec, model, run.T_world_part, runs=runs, seed=seed,
-                                   options=options, robot_path=path, nominal=nominal_part))
+    executor = executor or LocalExecutor()
+    # Enough items to keep every worker busy to the end (>= 4 per worker), each a slice of one robot's runs.
+    chunks = 1 if executor.workers <= 1 else -(-4 * executor.workers // max(1, len(items)))
+    split = [_split(it, chunks) for it in items]
+    flat = [part for parts in split for part in parts]
+    done = iter(zip(flat, executor.map(simulate_item, flat)))
+    sims = [_merge([o.value if o.ok else _failed(p, o.error) for p, o in (next(done) for _ in parts)])
+            for parts in split]
     opts = {"runs": runs, "seed": seed, **{k: getattr(options, k) for k in options.__dataclass_fields__}}
     return compare(run.task.name, evaluator, run.scores, sims, opts)
