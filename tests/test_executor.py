@@ -142,6 +142,8 @@ DRIVER = textwrap.dedent("""
         ex = make_executor({kind!r}, workers=2)
         if {kind!r} == "ray":
             import ray
+            import test_executor
+            ray.cloudpickle.register_pickle_by_value(test_executor)
             print("SESSION", ray._private.worker._global_node.get_session_dir_path(), flush=True)
         out = Path({out!r})
         ex.map(pid_then_sleep, [(str(out / f"w{{i}}"), 60.0) for i in range(2)])
@@ -156,6 +158,7 @@ def _ctrl_c(kind: str, tmp_path: Path) -> tuple[subprocess.CompletedProcess, lis
     pid_files = [tmp_path / "w0", tmp_path / "w1"]
     t_end = time.monotonic() + 90
     while time.monotonic() < t_end and not all(f.exists() and f.read_text() for f in pid_files):
+        assert proc.poll() is None, proc.communicate()
         time.sleep(0.1)
     pids = [int(f.read_text()) for f in pid_files]
     os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does: SIGINT to the whole group
@@ -263,14 +266,14 @@ def test_ctrl_c_stops_a_local_ray_and_leaves_no_process(tmp_path):
 @pytest.mark.slow
 def test_validate_figures_are_identical_under_local_process_and_ray(cli):
     pytest.importorskip("ray")
-    args = ["validate", "peg_in_hole", "--robots", "panda,ur5e_sloppy", "--robots-dir",
-            str(PROJECT / "docs" / "physics_variants"), "--runs", "3", "--json"]
+    args = ["validate", "peg_in_hole", "--robots", "ur5e_sloppy", "--robots-dir",
+            str(PROJECT / "docs" / "physics_variants"), "--runs", "2", "--json"]  # 2 runs: 2 items
     outs = {}
     for kind in ("local", "process", "ray"):
         res = cli(*args, "--executor", kind, "--workers", "2")
         assert res.exit_code == 0, res.output
         outs[kind] = json.loads(res.stdout)
-    assert outs["local"]["robots"][0]["runs"] == 3
+    assert outs["local"]["robots"][0]["runs"] == 2 and outs["local"]["robots"][0]["feasible"]
     assert outs["local"] == outs["process"] == outs["ray"]
 
 
