@@ -208,6 +208,51 @@ class Cell:
         )
 
 
+@dataclass(frozen=True)
+class TaskItem:
+    """One task's allocation as a unit of work for ``agile_core.executor`` (picklable; the worker rebuilds the cell)."""
+
+    task: str
+    robots: tuple[str, ...]
+    robots_dir: tuple[str, ...]  # the folders of the robots' YAML files
+    options: dict  # Cell.run keyword arguments
+
+
+_WORKER_CELLS: dict[tuple, Cell] = {}  # per process: (robots, robots_dir) -> Cell
+
+
+def run_task_item(item: TaskItem) -> dict:
+    """Cell.run in a worker; returns the picklable part of the TaskRun (see :meth:`Cell.run_many`)."""
+    key = (item.robots, item.robots_dir)
+    if key not in _WORKER_CELLS:
+        _WORKER_CELLS[key] = Cell(list(item.robots), [Path(d) for d in item.robots_dir])
+    run = _WORKER_CELLS[key].run(item.task, **item.options)
+    return {k: getattr(run, k) for k in ("T_world_part", "nominal_world", "paths", "candidates", "scores", "report")}
+
+
+def run_many(cell: Cell, task_names: Sequence[str], executor=None, **options) -> list[TaskRun]:
+    """``cell.run`` for every task, through ``executor`` (default: in this process, on ``cell`` itself).
+
+    Other executors' workers rebuild the cell from the same robot files with the default registry; the
+    driver puts each TaskRun back together with its own task, models and evaluator, so recordings and
+    plots work as after ``cell.run``. The reports are identical apart from ``elapsed_ms``.
+    """
+    if executor is None or executor.name == "local":
+        return [cell.run(t, **options) for t in task_names]
+    dirs = tuple(dict.fromkeys(str(Path(r.source).parent) for r in cell.robots))
+    items = [TaskItem(t, tuple(r.spec.name for r in cell.robots), dirs, dict(options)) for t in task_names]
+    runs = []
+    for name, outcome in zip(task_names, executor.map(run_task_item, items)):
+        if not outcome.ok:
+            raise AgileError(f"task '{name}': {outcome.error}")
+        part = outcome.value
+        task = cell.registry.task(name)
+        runs.append(TaskRun(task=task, robots=list(cell.robots), models=[cell.model(r) for r in cell.robots],
+                            evaluator=cell.evaluator(options.get("evaluator", "aif"), options.get("evaluator_options")),
+                            context=cell.context(task, options.get("localization_mm", 0.0)), **part))
+    return runs
+
+
 def allocate(
     tasks: str | Sequence[str],
     *,

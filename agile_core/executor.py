@@ -204,7 +204,7 @@ class ProcessExecutor:
         if workers is not None and workers < 1:
             raise ExecutorError(f"--workers {workers}: must be >= 1")
         self.workers = workers or cpu_count()
-        self._ctx = mp.get_context(start_method)
+        self._ctx: Any = mp.get_context(start_method)
         self._warmup = warmup
         self._pool: list[_Worker] = []
         self.on_dispatch: Callable[[int, int], None] | None = None  # (item index, worker pid): for tests

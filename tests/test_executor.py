@@ -286,3 +286,65 @@ def test_validate_with_an_unreachable_ray_address_is_one_line(cli):
     assert res.output.startswith("error: --ray-address 127.0.0.1:1: no Ray cluster answers")
     assert len(res.output.strip().splitlines()) == 1 and "Traceback" not in res.output
     assert time.monotonic() - t0 < 10
+
+
+def _without_timings(obj):
+    if isinstance(obj, dict):
+        return {k: _without_timings(v) for k, v in obj.items() if k != "elapsed_ms"}
+    if isinstance(obj, list):
+        return [_without_timings(v) for v in obj]
+    return obj
+
+
+@pytest.mark.slow
+def test_allocate_many_tasks_gives_the_same_json_under_the_process_pool(cli, tmp_path):
+    args = ["allocate", "peg_in_hole", "screwing", "connector_insertion", "--json"]
+    local = cli(*args)
+    pooled = cli(*args, "--executor", "process", "--workers", "2", "--plot", str(tmp_path / "g.png"))
+    assert local.exit_code == 0 and pooled.exit_code == 0, pooled.output
+    a, b = json.loads(local.stdout), json.loads(pooled.stdout)
+    assert [r["task"] for r in b] == ["peg_in_hole", "screwing", "connector_insertion"]
+    assert _without_timings(a) == _without_timings(b)
+    assert (tmp_path / "g.png").stat().st_size > 0  # the driver put the TaskRuns back together for the plot
+
+
+LEARN = ["--frames", "1024", "--n-envs", "32", "--frames-per-batch", "512", "--eval-every", "0", "--json"]
+
+
+@pytest.mark.slow
+def test_learn_several_tasks_in_workers_matches_in_process_training(cli, tmp_path):
+    import torch
+
+    local = cli("learn", "peg_in_hole", "screwing", *LEARN, "--out", str(tmp_path / "local"))
+    pooled = cli("learn", "peg_in_hole", "screwing", *LEARN, "--out", str(tmp_path / "pool"), "--executor", "process",
+                 "--workers", "2")
+    assert local.exit_code == 0 and pooled.exit_code == 0, pooled.output
+    summaries = json.loads(pooled.stdout)
+    assert [s["task"] for s in summaries] == ["peg_in_hole", "screwing"] and all(s["frames"] == 1024 for s in summaries)
+    for task in ("peg_in_hole", "screwing"):
+        a = torch.load(tmp_path / "local" / task / "policy.pt", weights_only=True)["state_dict"]
+        b = torch.load(tmp_path / "pool" / task / "policy.pt", weights_only=True)["state_dict"]
+        assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+        files = sorted(p.name for p in (tmp_path / "pool" / task).iterdir())
+        assert files == ["checkpoint.pt", "logs", "policy.pt"]  # written by the driver, no temporary left
+        assert "<out>" not in (s := summaries[0])["nominal_error"] and str(tmp_path / "pool") in s["nominal_error"]
+
+
+def test_learn_usage_errors_name_the_fix(cli):
+    r = cli("learn", "peg_in_hole", "--all")
+    assert r.exit_code == 2 and "drop the task names" in r.output
+    r = cli("learn", "peg_in_hole", "screwing", "--resume")
+    assert r.exit_code == 2 and "--resume continues one task" in r.output
+    r = cli("learn", "peg_in_hole", "screwing", "--collector-workers", "2")
+    assert r.exit_code == 2 and "spreads one task's collection" in r.output
+    r = cli("learn")
+    assert r.exit_code == 2 and "or pass --all" in r.output
+
+
+@pytest.mark.slow
+def test_learn_with_torchrl_ray_collector_workers(cli, tmp_path):
+    pytest.importorskip("ray")
+    r = cli("learn", "peg_in_hole", *LEARN, "--collector-workers", "2", "--out", str(tmp_path))
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout)
+    assert summary["frames"] == 1024 and (tmp_path / "policy.pt").is_file()

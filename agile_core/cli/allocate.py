@@ -10,7 +10,8 @@ from typing import Optional
 import numpy as np
 import typer
 
-from agile_core.cli.common import JsonOpt, RobotsDirOpt, echo_json, print_table, yes_no
+from agile_core.cli.common import (ExecutorOpt, JsonOpt, RayAddressOpt, RobotsDirOpt, WorkersOpt, echo_json, print_table,
+                                   yes_no)
 from agile_core.errors import UsageError
 
 
@@ -152,12 +153,16 @@ def register(app: typer.Typer) -> None:
         ),
         record: Optional[Path] = typer.Option(None, "--record", help="write a rerun recording (.rrd)"),
         plot: Optional[Path] = typer.Option(None, "--plot", help="write a G-over-path figure (.png)"),
+        executor: str = ExecutorOpt,
+        ray_address: Optional[str] = RayAddressOpt,
+        workers: Optional[int] = WorkersOpt,
         json_out: bool = JsonOpt,
         timings: bool = typer.Option(False, "--timings", help="with --json: include elapsed_ms (wall clock; "
                                      "without it the JSON is the same byte for byte on every run)"),
     ) -> None:
         """Choose the best robot for each task (paper eq. 11) and explain why."""
-        from agile_core.cell import Cell
+        from agile_core.cell import Cell, run_many
+        from agile_core.executor import make_executor
 
         if capacity is not None and not assign:
             raise UsageError(f"--capacity {capacity}: only applies to a joint assignment; add --assign, "
@@ -169,9 +174,9 @@ def register(app: typer.Typer) -> None:
             raise UsageError(f"--policy {policy}: a policy belongs to one task, got {len(tasks)} tasks")
         cell = Cell(robots, robots_dir or [])
         options = parse_options(evaluator_option)
-        runs = [cell.run(t, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
-                         realization=realization, policy=policy, localization_mm=localization_mm)
-                for t in tasks]
+        with make_executor(executor, workers=workers, ray_address=ray_address) as ex:
+            runs = run_many(cell, tasks, ex, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
+                            realization=realization, policy=policy, localization_mm=localization_mm)
         if assign:
             result = cell.assign(runs, capacity)
             _write_outputs(runs, record, plot, assigned={e.task: e.robot for e in result.plan})
@@ -202,14 +207,19 @@ def register(app: typer.Typer) -> None:
     def demo_cmd(
         out: Path = typer.Option(Path("out"), "--out", help="folder for demo.rrd and demo.png"),
         evaluator: str = typer.Option("aif", "--evaluator"),
+        executor: str = ExecutorOpt,
+        ray_address: Optional[str] = RayAddressOpt,
+        workers: Optional[int] = WorkersOpt,
     ) -> None:
         """All shipped tasks × the cell's robots with the shipped policies: tables, recording, plot, summary."""
-        from agile_core.cell import Cell
+        from agile_core.cell import Cell, run_many
+        from agile_core.executor import make_executor
 
         t0 = time.perf_counter()
         out.mkdir(parents=True, exist_ok=True)
         cell = Cell()
-        runs = [cell.run(t, evaluator=evaluator) for t in sorted(cell.registry.tasks)]
+        with make_executor(executor, workers=workers, ray_address=ray_address) as ex:
+            runs = run_many(cell, sorted(cell.registry.tasks), ex, evaluator=evaluator)
         if not runs:
             raise UsageError("no tasks registered; is the 'tasks' plugin loaded? see `agile plugins list`")
         for run in runs:

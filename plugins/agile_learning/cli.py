@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from agile_core.cli.common import JsonOpt, echo_json, print_table
+from agile_core.cli.common import ExecutorOpt, JsonOpt, RayAddressOpt, WorkersOpt, echo_json, print_table
 from agile_core.errors import UsageError
 
 
@@ -42,7 +42,9 @@ def _parse_hidden(text: Optional[str]) -> Optional[list[int]]:
 def register(app: typer.Typer) -> None:
     @app.command("learn")
     def learn(
-        task_name: str = typer.Argument(..., metavar="TASK", help="task name (see tasks/)"),
+        task_names: Optional[list[str]] = typer.Argument(
+            None, metavar="TASK...", help="task name(s) (see tasks/); several (or --all) train one policy each"),
+        all_tasks: bool = typer.Option(False, "--all", help="every learnable task (with --out: OUT/TASK each)"),
         frames: Optional[int] = typer.Option(None, "--frames", help="total env steps (default: task.yaml ppo.frames)"),
         seed: int = typer.Option(0, "--seed"),
         out: Optional[Path] = typer.Option(None, "--out", help="output folder (default: out/learn/TASK)"),
@@ -62,6 +64,11 @@ def register(app: typer.Typer) -> None:
         stop_at: Optional[float] = typer.Option(
             None, "--stop-at", help="stop at the first evaluation with success >= S and collision <= 1 - S", min=0, max=1
         ),
+        executor: str = ExecutorOpt,
+        ray_address: Optional[str] = RayAddressOpt,
+        workers: Optional[int] = WorkersOpt,
+        collector_workers: int = typer.Option(
+            0, "--collector-workers", min=0, help="one task: step the envs on N TorchRL RayCollector workers"),
         json_out: bool = JsonOpt,
     ) -> None:
         """Train TASK's disassembly policy with PPO and write policy.pt, nominal.npz, checkpoint.pt, logs/."""
@@ -69,7 +76,10 @@ def register(app: typer.Typer) -> None:
 
         from agile_learning.ppo import NOMINAL, POLICY, first_reaching, train
 
-        task = _task(task_name)
+        from agile_learning.scale import learn_many_command, task_names_of
+
+        names = task_names_of(task_names, all_tasks, collector_workers)
+        task = [_task(n) for n in names][0]
         overrides = {
             k: v
             for k, v in dict(
@@ -81,6 +91,10 @@ def register(app: typer.Typer) -> None:
         }
         if frames is not None and frames < 0:
             raise UsageError(f"--frames {frames}: must be >= 0")
+        if len(names) > 1 or all_tasks or executor != "local":
+            return learn_many_command(names, overrides, seed=seed, out=out, resume=resume, install=install,
+                                      eval_every=eval_every, stop_at=stop_at, executor=executor,
+                                      ray_address=ray_address, workers=workers, json_out=json_out)
         cfg = task.ppo.model_validate({**task.ppo.model_dump(), **overrides})
         out_dir = out or Path("out") / "learn" / task.name
         if not resume and (out_dir / "checkpoint.pt").exists():
@@ -115,7 +129,8 @@ def register(app: typer.Typer) -> None:
                 progress.update(bar, completed=row["frames"], **fields)
 
             result = train(task, cfg, out_dir, seed=seed, resume=resume, eval_every=eval_every, on_batch=on_batch,
-                           stop_at=None if stop_at is None else (stop_at, 1.0 - stop_at))
+                           stop_at=None if stop_at is None else (stop_at, 1.0 - stop_at),
+                           collector_workers=collector_workers, ray_address=ray_address)
         reached = first_reaching(result.history)
         summary = {
             "task": task.name,

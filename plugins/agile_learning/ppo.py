@@ -108,6 +108,8 @@ def train(
     on_batch: Callable[[dict], None] | None = None,
     write_nominal: bool = True,
     stop_at: tuple[float, float] | None = None,
+    collector_workers: int = 0,
+    ray_address: str | None = None,
 ) -> TrainResult:
     """Train ``task`` with PPO for ``cfg.frames`` frames in total (counting resumed ones).
 
@@ -160,14 +162,21 @@ def train(
     if remaining > 0:
         fpb = min(cfg.frames_per_batch, max(cfg.n_envs, remaining))
         fpb = max(cfg.n_envs, fpb - fpb % cfg.n_envs)
-        collector = Collector(
-            env,
-            actor,
-            frames_per_batch=fpb,
-            total_frames=remaining,
-            exploration_type=ExplorationType.RANDOM,
-            auto_register_policy_transforms=False,
-        )
+        if collector_workers:  # TorchRL's RayCollector steps the envs remotely; the learner stays here
+            from agile_learning.scale import ray_collector
+
+            collector = ray_collector(task, cfg, actor, seed=seed, frames_per_batch=fpb, total_frames=remaining,
+                                      workers=collector_workers, exploration_type=ExplorationType.RANDOM,
+                                      ray_address=ray_address)
+        else:
+            collector = Collector(
+                env,
+                actor,
+                frames_per_batch=fpb,
+                total_frames=remaining,
+                exploration_type=ExplorationType.RANDOM,
+                auto_register_policy_transforms=False,
+            )
         t0 = time.perf_counter()
         batch_i = 0
         for data in collector:
