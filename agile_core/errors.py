@@ -9,6 +9,12 @@ from __future__ import annotations
 from typing import Iterable
 
 
+def shown(value: object, limit: int = 60) -> str:
+    """User-supplied text for a one-line message: control characters escaped, long text cut to ``limit``."""
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(value))
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class AgileError(Exception):
     """Base of every error agile raises on purpose."""
 
@@ -25,7 +31,7 @@ class UnknownNameError(AgileError):
            none: str = "none", hint: str = "") -> "UnknownNameError":
         """``unknown WHAT 'name'[ CONTEXT]; available: a, b[; HINT]`` — the one wording for every registry."""
         choices = ", ".join(sorted(str(a) for a in available)) or none
-        return cls(f"{context}unknown {what} '{name}'; available: {choices}" + (f"; {hint}" if hint else ""))
+        return cls(f"{context}unknown {what} '{shown(name)}'; available: {choices}" + (f"; {hint}" if hint else ""))
 
 
 class UsageError(AgileError):

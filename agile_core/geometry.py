@@ -6,8 +6,12 @@ Naming: ``T_a_b`` maps coordinates in frame b to frame a, so
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial.transform import Rotation
+
+from agile_core.errors import shown as shown_text
 
 
 def pose_to_matrix(pos_m, rpy_deg) -> np.ndarray:
@@ -79,7 +83,7 @@ def parse_target_pose(text: str) -> np.ndarray:
     MAX_PART_DISTANCE_M from the cell origin, the likely cause (millimetres);
     the CLI turns it into a usage error.
     """
-    shown = text if len(text) <= 80 else text[:77] + "..."
+    shown = shown_text(text, 80)
     parts = [p.strip() for p in text.split(",")]
     if len(parts) not in (3, 4):
         raise ValueError(f"--target-pose '{shown}': expected x,y,z or x,y,z,yaw_deg (metres, degrees)")
@@ -89,7 +93,7 @@ def parse_target_pose(text: str) -> np.ndarray:
         raise ValueError(f"--target-pose '{shown}': every value must be a number, e.g. 0.5,0,0.1,30") from None
     if not all(np.isfinite(values)):
         raise ValueError(f"--target-pose '{shown}': values must be finite")
-    distance_m = float(np.linalg.norm(values[:3]))
+    distance_m = math.hypot(*values[:3])  # no overflow warning for 1e308
     if distance_m > MAX_PART_DISTANCE_M:
         metres = ",".join(f"{v * 1e-3:g}" for v in values[:3]) + (f",{values[3]:g}" if len(values) == 4 else "")
         raise ValueError(

@@ -14,7 +14,7 @@ from typing import Iterable
 
 from pydantic import ValidationError
 
-from agile_core.errors import ConfigError, UnknownNameError, UsageError
+from agile_core.errors import ConfigError, UnknownNameError, UsageError, shown
 from agile_core.locations import PROJECT_ROOT
 from agile_core.robot_spec import RobotSpec, implausible
 from agile_core.safe_yaml import read_mapping
@@ -122,7 +122,8 @@ def select_robots(robots: dict[str, LoadedRobot], names: str | None) -> list[Loa
         wanted = [n.strip() for n in names.split(",") if n.strip()]
         twice = sorted({n for n in wanted if wanted.count(n) > 1})
         if twice:
-            raise UsageError(f"--robots '{names}': robot '{twice[0]}' is named more than once; name each robot once")
+            raise UsageError(f"--robots '{shown(names)}': robot '{shown(twice[0])}' is named more than once; "
+                             "name each robot once")
         unknown = [n for n in wanted if n not in robots]
         if unknown:
             raise UnknownNameError.of("robot", unknown[0], robots)

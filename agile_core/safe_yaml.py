@@ -13,11 +13,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from agile_core.errors import ConfigError
 
-MAX_BYTES = 1 << 20  # 1 MiB: a hand-written robot or task file is a few hundred bytes
+MAX_BYTES = 256 << 10  # 256 KiB: a hand-written robot or task file is a few hundred bytes
 MAX_NODES = 100_000  # values after alias expansion
 MAX_DEPTH = 64  # nesting levels
 
@@ -52,11 +53,21 @@ def check_bounded(value: Any, where: str) -> Any:
     return value
 
 
+def _flow_depth(text: str | bytes) -> int:
+    """Deepest nesting of flow brackets ([ {) in the raw text; PyYAML's scanner is quadratic in it."""
+    raw = text.encode("utf-8", "replace") if isinstance(text, str) else text
+    b = np.frombuffer(raw, dtype=np.uint8)
+    step = np.isin(b, (0x5B, 0x7B)).astype(np.int64) - np.isin(b, (0x5D, 0x7D)).astype(np.int64)
+    return int(np.cumsum(step).max()) if len(b) else 0
+
+
 def loads(text: str | bytes, where: str) -> Any:
     """Parse one YAML document with the safe loader; any problem is a one-line ConfigError naming ``where``."""
     if len(text) > MAX_BYTES:
         raise ConfigError(f"{where}: {len(text)} bytes is more than the {MAX_BYTES} a hand-written file needs; "
                           "is it the right file?")
+    if _flow_depth(text) > MAX_DEPTH:
+        raise ConfigError(f"{where}: refused: brackets nested deeper than {MAX_DEPTH} levels")
     try:
         data = yaml.safe_load(text)
     except yaml.MarkedYAMLError as exc:

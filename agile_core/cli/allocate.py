@@ -12,7 +12,7 @@ import typer
 
 from agile_core.cli.common import (ExecutorOpt, JsonOpt, RayAddressOpt, RobotsDirOpt, WorkersOpt, echo_json, print_table,
                                    yes_no)
-from agile_core.errors import UsageError
+from agile_core.errors import UsageError, shown
 
 
 def _check_writable(path: Optional[Path], suffix: str, flag: str) -> None:
@@ -42,12 +42,12 @@ def parse_options(items: Optional[list[str]]) -> dict:
     options = {}
     for item in items or []:
         key, sep, value = item.partition("=")
-        shown = item if len(item) <= 60 else item[:57] + "..."
+        item_text = shown(item)
         if not sep or not key.strip():
-            raise UsageError(f"--evaluator-option '{shown}': expected KEY=VALUE, e.g. threshold=150")
+            raise UsageError(f"--evaluator-option '{item_text}': expected KEY=VALUE, e.g. threshold=150")
         key = key.strip()
         if not key.isidentifier():
-            raise UsageError(f"--evaluator-option '{shown}': key '{key[:40]}' is not an option name "
+            raise UsageError(f"--evaluator-option '{item_text}': key '{shown(key, 40)}' is not an option name "
                              "(letters, digits, _), e.g. threshold=150")
         if key in options:
             raise UsageError(f"--evaluator-option {key}: given twice; give each option once")
@@ -59,10 +59,10 @@ def parse_options(items: Optional[list[str]]) -> dict:
         except (yaml.YAMLError, ValueError, OverflowError, RecursionError):
             parsed = value  # not YAML: the plain text, checked by the evaluator's option types
         if isinstance(parsed, (list, dict, set, tuple)):
-            raise UsageError(f"--evaluator-option {key}={value[:40]}: expected one value (a number, word or "
+            raise UsageError(f"--evaluator-option {key}={shown(value, 40)}: expected one value (a number, word or "
                              f"true/false), got a {type(parsed).__name__}")
         if isinstance(parsed, float) and not np.isfinite(parsed):
-            raise UsageError(f"--evaluator-option {key}={value}: must be a finite number")
+            raise UsageError(f"--evaluator-option {key}={shown(value, 40)}: must be a finite number")
         if not isinstance(parsed, (str, int, float, bool, type(None))):  # e.g. a YAML date
             parsed = value
         options[key] = parsed

@@ -22,7 +22,32 @@ COMMAND_MODULES = [
 ]
 
 
+try:  # typer >= 0.22 vendors click
+    from typer._click import exceptions as _click_exc
+except ImportError:  # pragma: no cover - an older typer on plain click
+    from click import exceptions as _click_exc  # type: ignore[no-redef]
+
+
 class _AgileGroup(typer.core.TyperGroup):
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        """Click's own usage errors (a bad option value, a missing argument) as one line too, exit 2."""
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except _click_exc.NoArgsIsHelpError as exc:
+            exc.show()
+            sys.exit(2)
+        except _click_exc.ClickException as exc:
+            where = f" (see `{exc.ctx.command_path} --help`)" if getattr(exc, "ctx", None) is not None else ""
+            message = " ".join(exc.format_message().split())
+            typer.echo(f"error: {message}{where}", err=True)
+            sys.exit(exc.exit_code)
+        except typer.Abort:
+            typer.echo("error: aborted", err=True)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
+
     def invoke(self, ctx):
         from agile_core.registry import default_registry
 

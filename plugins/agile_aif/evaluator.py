@@ -103,8 +103,8 @@ class AifEvaluator:
                 f"evaluator 'aif': unknown noise '{opts['noise']}'; choose one of {', '.join(efe.NOISES)}"
             )
         n, m, c = opts["state_cells"], opts["obs_cells"], opts["cell_size_m"]
-        if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 2):
-            raise ConfigError(f"evaluator 'aif': state_cells must be an integer >= 2, got {n!r}")
+        if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and 2 <= n <= 1000):  # 1000: 4 s, 0.6 GB
+            raise ConfigError(f"evaluator 'aif': state_cells must be an integer in 2..1000, got {n!r}")
         if not (isinstance(m, (int, np.integer)) and not isinstance(m, bool) and 1 <= m <= n):
             raise ConfigError(f"evaluator 'aif': obs_cells must be an integer in 1..state_cells ({n}), got {m!r}")
         if not (isinstance(c, (int, float)) and np.isfinite(c) and c > 0):

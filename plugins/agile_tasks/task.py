@@ -66,6 +66,16 @@ class AssemblyTask:
         if not isinstance(geometry, TaskGeometry) or not geometry.geoms:
             raise ConfigError(f"{self.data_dir / 'task.yaml'}: task kind '{kind.name}' built no geometry "
                               f"({type(geometry).__name__}); expected a TaskGeometry with geoms")
+        for g in geometry.geoms:  # dimensions that are each valid can still leave no material (a wall < 0)
+            size = np.asarray(g.get("size_m", []), dtype=float)
+            if not (size.size and np.all(np.isfinite(size)) and np.all(size > 0)):
+                raise ConfigError(
+                    f"{self.data_dir / 'task.yaml'}: geometry: these dimensions give geom '{g.get('name')}' the size "
+                    f"{[float(f'{v:.4g}') for v in size]} m; every size must be > 0: check the geometry's mm values"
+                )
+            if not np.all(np.isfinite(np.asarray(g.get("pos_m", [0, 0, 0]), dtype=float))):
+                raise ConfigError(f"{self.data_dir / 'task.yaml'}: geometry: geom '{g.get('name')}' has a "
+                                  "non-finite position; check the geometry's mm values")
         return geometry
 
     # -- the Task API --------------------------------------------------------
