@@ -75,7 +75,7 @@ def test_robots_md_names_exactly_the_catalog():
     from agile_robosuite.catalog import CATALOG
 
     text = (PROJECT / "docs" / "robots.md").read_text()
-    listed = re.search(r"Models of the `robosuite` family[^:]*:\s*(.+?)\. Another", text, re.S).group(1)
+    listed = re.search(r"Models of the `robosuite` family[^:]*:\s*(.+?)\.\s", text, re.S).group(1)
     assert sorted(re.findall(r"`(\w+)`", listed)) == sorted(CATALOG)
     assert set(CATALOG) == {"Panda", "UR5e", "IIWA"} | {m for m, _, _ in EXTRA_ARMS.values()}
 
