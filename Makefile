@@ -8,7 +8,7 @@ PIP    := $(PY) -m pip install --disable-pip-version-check -q -c constraints.txt
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || python3 -m venv $(VENV)
-	$(PIP) -e '.[dev,ray]'
+	$(PIP) -e '.[dev,ray,cad]'
 	# pymdp is the EFE oracle for the tests; its own pins (numpy<2 era) are ignored on purpose.
 	$(PIP) --no-deps inferactively-pymdp==0.0.7.1
 	touch $(STAMP)
