@@ -46,6 +46,10 @@ def _log_geoms(rr, rec, entity: str, geoms: list[dict], color, static: bool = Fa
         elif kind == "sphere":
             rec.log(path, rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], centers=center, colors=[color],
                                           fill_mode="solid"), static=static)
+        elif kind == "mesh":  # an STL/OBJ in the geom frame, placed by the geom pose
+            rec.log(path, rr.Asset3D(path=g["mesh_file"], albedo_factor=[c / 255 for c in color] + [1.0]),
+                    static=static)
+            rec.log(path, rr.Transform3D(translation=center[0], quaternion=quat[0]), static=static)
 
 
 def _robot_visuals(model):

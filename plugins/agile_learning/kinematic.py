@@ -54,6 +54,12 @@ def _aabb(geoms: list[dict], body: str) -> tuple[np.ndarray, np.ndarray]:
         if g["body"] != body:
             continue
         T = matrix_from_pos_quat(g["pos_m"], g["quat_wxyz"])
+        if g["type"] == "mesh":  # its vertices, placed by the geom pose
+            from agile_learning.scene import mesh_vertices_m
+
+            v = mesh_vertices_m(g["mesh_file"]) @ T[:3, :3].T + T[:3, 3]
+            lo, hi = np.minimum(lo, v.min(axis=0)), np.maximum(hi, v.max(axis=0))
+            continue
         R, p, s = T[:3, :3], T[:3, 3], np.asarray(g["size_m"], dtype=float)
         if g["type"] == "box":
             half = np.abs(R) @ s

@@ -14,10 +14,31 @@ def _fmt(values) -> str:
 
 
 def _geom_xml(g: dict, suffix: str, rgba: str) -> str:
+    if g["type"] == "mesh":  # the asset is declared once (mesh_assets_xml); MuJoCo collides its convex hull
+        return (f'<geom name="{g["name"]}{suffix}" type="mesh" mesh="{g["name"]}" pos="{_fmt(g.get("pos_m", (0, 0, 0)))}" '
+                f'quat="{_fmt(g.get("quat_wxyz", (1, 0, 0, 0)))}" rgba="{rgba}"/>')
     return (
         f'<geom name="{g["name"]}{suffix}" type="{g["type"]}" size="{_fmt(g["size_m"])}" '
         f'pos="{_fmt(g["pos_m"])}" quat="{_fmt(g["quat_wxyz"])}" rgba="{rgba}"/>'
     )
+
+
+def mesh_assets_xml(geoms: list[dict]) -> str:
+    """``<asset>`` with one mesh per mesh geom (named like the geom, shared by every copy), or ""."""
+    meshes = "".join(f'<mesh name="{g["name"]}" file="{g["mesh_file"]}"/>' for g in geoms if g["type"] == "mesh")
+    return f"<asset>{meshes}</asset>" if meshes else ""
+
+
+def mesh_vertices_m(mesh_file: str) -> np.ndarray:
+    """(k, 3) vertices of an STL/OBJ in its file's coordinates, as MuJoCo reads it."""
+    import mujoco
+
+    from agile_core.geometry import matrix_from_pos_quat
+
+    m = mujoco.MjModel.from_xml_string(f'<mujoco><asset><mesh name="m" file="{mesh_file}"/></asset></mujoco>')
+    # MuJoCo stores the vertices in the mesh's inertial frame and the file frame's offset beside them.
+    T = matrix_from_pos_quat(m.mesh_pos[0], m.mesh_quat[0])
+    return m.mesh_vert @ T[:3, :3].T + T[:3, 3]
 
 
 def copy_offsets_m(n_copies: int) -> np.ndarray:
@@ -54,5 +75,5 @@ def scene_xml(name: str, geoms: list[dict], object_pos_m=(0.0, 0.0, 0.0), n_copi
         f'<size memory="{memory_mb}M"/>'
         '<option gravity="0 0 0" timestep="0.002"/>'
         '<default><geom margin="0" gap="0" condim="1" density="7800"/></default>'
-        f'<worldbody>{"".join(bodies)}</worldbody></mujoco>'
+        f'{mesh_assets_xml(geoms)}<worldbody>{"".join(bodies)}</worldbody></mujoco>'
     )

@@ -138,6 +138,14 @@ def _add_geoms(spec, body, geoms: list[dict], contype: int, conaffinity: int, fr
                           contype=contype, conaffinity=conaffinity, condim=3,
                           friction=[friction, 0.005, 0.0001], rgba=rgba)
             continue
+        if g["type"] == "mesh":  # an STL/OBJ (a convex piece of a decomposed CAD part): MuJoCo collides its hull
+            mesh_name = f"{body.name}_{g.get('name', i)}"
+            spec.add_mesh(name=mesh_name, file=g["mesh_file"])
+            body.add_geom(name=g.get("name", ""), type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name,
+                          pos=list(g.get("pos_m", [0, 0, 0])), quat=list(g.get("quat_wxyz", [1, 0, 0, 0])),
+                          contype=contype, conaffinity=conaffinity, condim=3,
+                          friction=[friction, 0.005, 0.0001], rgba=rgba)
+            continue
         kind = _GEOM_TYPES.get(g["type"])
         if kind is None:
             raise ConfigError(

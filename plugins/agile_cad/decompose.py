@@ -1,0 +1,248 @@
+"""Convex pieces of a non-convex part that keep its hole open, cached by mesh hash and settings.
+
+MuJoCo collides every mesh geom as its convex hull, which fills a hole. The
+part is cut with coacd; a piece whose hull still reaches into the channel the
+insert sweeps on its way out (coacd bounds concavity relative to the whole
+part, so a 0.2 mm fit needs finer pieces than it makes around a hole) is cut
+again through the axis, its true shape taken as hull ∩ part, until the hull
+stays out of the channel. MuJoCo then checks the result: the insert's hulls
+moved along the axis from the assembled pose must not penetrate the part's
+hulls deeper than the tolerance.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+MIN_HULL_VOLUME_M3 = 1e-13  # slivers below this (0.0001 mm^3) are dropped: MuJoCo refuses them
+MAX_HULLS = 256
+
+
+class Decomposition(BaseModel):
+    """coacd settings (see coacd.run_coacd) and the refinement of pieces near the hole."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    threshold: float = Field(default=0.05, gt=0, le=1, description="coacd concavity threshold (fraction of the part's size)")
+    resolution: int = Field(default=1000, ge=100, description="coacd surface sampling resolution")
+    mcts_iterations: int = Field(default=60, ge=10, description="coacd tree-search iterations per cut")
+    mcts_max_depth: int = Field(default=2, ge=1)
+    mcts_nodes: int = Field(default=10, ge=1)
+    max_convex_hull: int = Field(default=-1, description="coacd's limit on the number of pieces (-1: none)")
+    refine_depth: int = Field(default=6, ge=0, le=10, description="times a piece closing the hole may be cut in two")
+    seed: int = 0
+
+
+@dataclass
+class Hulls:
+    """Convex pieces, each (vertices (k, 3) m, faces (f, 3))."""
+
+    pieces: list[tuple[np.ndarray, np.ndarray]]
+
+    def save(self, path: Path) -> None:
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        arrays = {}
+        for i, (v, f) in enumerate(self.pieces):
+            arrays[f"v{i}"], arrays[f"f{i}"] = v, f
+        np.savez(tmp, n=len(self.pieces), **arrays)
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path: Path) -> "Hulls":
+        with np.load(path, allow_pickle=False) as z:
+            return cls([(z[f"v{i}"], z[f"f{i}"]) for i in range(int(z["n"]))])
+
+
+def cache_key(*arrays: np.ndarray, settings: dict) -> str:
+    """sha256 of the meshes' bytes and the settings (JSON, sorted)."""
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    h.update(json.dumps(settings, sort_keys=True).encode())
+    return h.hexdigest()[:24]
+
+
+def _hull(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    import trimesh
+
+    try:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            h = trimesh.Trimesh(vertices, process=False).convex_hull
+            volume = h.volume
+    except Exception:  # noqa: BLE001 - qhull refuses flat point sets: a sliver
+        return None
+    if not volume > MIN_HULL_VOLUME_M3:
+        return None
+    return np.asarray(h.vertices, dtype=float), np.asarray(h.faces, dtype=np.int64)
+
+
+def _manifold(v: np.ndarray, f: np.ndarray):
+    import manifold3d
+
+    return manifold3d.Manifold(manifold3d.Mesh(vert_properties=np.asarray(v, dtype=np.float32),
+                                               tri_verts=np.asarray(f, dtype=np.uint32)))
+
+
+def _vertices(m) -> np.ndarray:
+    return np.asarray(m.to_mesh().vert_properties, dtype=float)[:, :3]
+
+
+def coacd_pieces(vertices: np.ndarray, faces: np.ndarray, s: Decomposition) -> list[tuple[np.ndarray, np.ndarray]]:
+    """coacd's convex hulls of a closed mesh (metres)."""
+    import coacd
+
+    coacd.set_log_level("error")
+    parts = coacd.run_coacd(
+        coacd.Mesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int64)),
+        threshold=s.threshold, max_convex_hull=s.max_convex_hull, preprocess_mode="off",
+        resolution=s.resolution, mcts_nodes=s.mcts_nodes, mcts_iterations=s.mcts_iterations,
+        mcts_max_depth=s.mcts_max_depth, seed=s.seed,
+    )
+    out = []
+    for v, _ in parts:
+        h = _hull(np.asarray(v, dtype=float))
+        if h is not None:
+            out.append(h)
+    return out
+
+
+def channel(insert_hulls: list[tuple[np.ndarray, np.ndarray]], tip_z_m: float, top_z_m: float):
+    """The volume the insert's hulls sweep from the assembled pose until the tip is at ``top_z_m`` (manifold)."""
+    import manifold3d
+
+    pieces = []
+    for v, _ in insert_hulls:
+        lifted = v + [0.0, 0.0, top_z_m - tip_z_m]
+        pieces.append(manifold3d.Manifold.hull_points(np.vstack([v, lifted]).astype(np.float32)))
+    return manifold3d.Manifold.batch_boolean(pieces, manifold3d.OpType.Add) if len(pieces) > 1 else pieces[0]
+
+
+def _intrusion_m(hull_m, channel_m) -> float:
+    """Mean depth (m) of a hull inside the channel: 2 × volume / area of the overlap."""
+    inter = hull_m ^ channel_m
+    vol = inter.volume()
+    return 0.0 if not vol > 0 else 2.0 * vol / inter.surface_area()
+
+
+def _cut_planes(c: np.ndarray, z_cuts: tuple[float, ...]) -> list[tuple[np.ndarray, float]]:
+    """Candidate (normal, offset) cuts of a piece with centre ``c``: through the axis (radial, x, y) and across it."""
+    planes = [(np.array([1.0, 0.0, 0.0]), 0.0), (np.array([0.0, 1.0, 0.0]), 0.0)]
+    radial = np.array([c[0], c[1], 0.0])
+    if np.linalg.norm(radial) > 1e-9:  # halves the arc of the hole this piece covers
+        planes.insert(0, (np.cross([0.0, 0.0, 1.0], radial / np.linalg.norm(radial)), 0.0))
+    planes += [(np.array([0.0, 0.0, 1.0]), float(z)) for z in z_cuts]
+    planes.append((np.array([0.0, 0.0, 1.0]), float(c[2])))
+    return planes
+
+
+def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: float, max_depth: int,
+           z_cuts: tuple[float, ...] = ()):
+    """Pieces whose hull intrudes into the channel by more than ``tol_m`` cut in two, recursively.
+
+    Each cut is the one of a few planes (through the z axis, or across it at
+    ``z_cuts`` and the piece's centre) that leaves the least intrusion.
+    Returns (pieces, number of cuts, worst intrusion left in m).
+    """
+    part_m = _manifold(part_v, part_f)
+    queue = [(v, f, 0, _intrusion_m(_manifold(v, f), channel_m)) for v, f in pieces]
+    out, cuts, worst = [], 0, 0.0
+    while queue:
+        queue.sort(key=lambda q: q[3])
+        v, f, depth, intrusion = queue.pop()  # the worst first, so the hull budget goes where it matters
+        if intrusion <= tol_m or depth >= max_depth or len(out) + len(queue) + 2 > MAX_HULLS:
+            out.append((v, f))
+            worst = max(worst, intrusion)
+            continue
+        piece = _manifold(v, f) ^ part_m  # the part's material this hull stands for
+        if piece.num_vert() < 4:
+            continue  # the hull covers no material (outside the part): drop it
+        c = _vertices(piece).mean(axis=0)
+        best = None
+        for n, offset in _cut_planes(c, z_cuts):
+            halves = []
+            for half in piece.split_by_plane(n.tolist(), offset):
+                h = _hull(_vertices(half)) if half.num_vert() >= 4 else None
+                if h is not None:
+                    halves.append((*h, depth + 1, _intrusion_m(_manifold(*h), channel_m)))
+            if len(halves) < 2:
+                continue
+            score = max(q[3] for q in halves)
+            if best is None or score < best[0]:
+                best = (score, halves)
+        if best is None:
+            out.append((v, f))
+            worst = max(worst, intrusion)
+            continue
+        cuts += 1
+        queue += best[1]
+    return out, cuts, worst
+
+
+def merge(pieces, channel_m, tol_m: float):
+    """Greedily replace two hulls by the hull of both while that one stays out of the channel (fewer geoms)."""
+    import manifold3d
+
+    hulls = [np.asarray(v) for v, _ in pieces]
+    boxes = [(v.min(axis=0), v.max(axis=0)) for v in hulls]
+    merged = True
+    while merged and len(hulls) > 1:
+        merged = False
+        order = sorted(range(len(hulls)), key=lambda i: -np.prod(np.ptp(hulls[i], axis=0)))
+        for a in order:
+            lo_a, hi_a = boxes[a]
+            span = np.max(hi_a - lo_a)
+            for b in range(len(hulls)):
+                lo_b, hi_b = boxes[b]
+                if b == a or np.any(lo_b > hi_a + 1e-3 * span) or np.any(hi_b < lo_a - 1e-3 * span):
+                    continue
+                both = np.vstack([hulls[a], hulls[b]])
+                m = manifold3d.Manifold.hull_points(both.astype(np.float32))
+                if _intrusion_m(m, channel_m) <= tol_m:
+                    h = _hull(both)
+                    if h is None:
+                        continue
+                    hulls[a], boxes[a] = h[0], (h[0].min(axis=0), h[0].max(axis=0))
+                    del hulls[b], boxes[b]
+                    merged = True
+                    break
+            if merged:
+                break
+    out = []
+    for v in hulls:
+        h = _hull(v)
+        if h is not None:
+            out.append(h)
+    return out
+
+
+def max_penetration_m(part_hulls, insert_hulls, z_offsets_m: np.ndarray) -> float:
+    """Deepest penetration (m, >= 0) MuJoCo reports between the insert's hulls moved up by each z offset and the part's."""
+    import mujoco
+
+    spec = mujoco.MjSpec()
+    part = spec.worldbody.add_body(name="part")
+    obj = spec.worldbody.add_body(name="object")
+    obj.add_freejoint()
+    for body, hulls, tag in ((part, part_hulls, "p"), (obj, insert_hulls, "i")):
+        for i, (v, f) in enumerate(hulls):
+            spec.add_mesh(name=f"{tag}{i}", uservert=np.asarray(v).ravel().tolist(),
+                          userface=np.asarray(f).ravel().tolist())
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{tag}{i}", contype=1 if tag == "i" else 2,
+                          conaffinity=2 if tag == "i" else 1)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    worst = 0.0
+    for dz in z_offsets_m:
+        data.qpos[:7] = [0.0, 0.0, dz, 1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        if data.ncon:
+            worst = max(worst, float(-np.min(data.contact.dist[: data.ncon])))
+    return worst
