@@ -35,7 +35,7 @@ class Decomposition(BaseModel):
     mcts_max_depth: int = Field(default=2, ge=1)
     mcts_nodes: int = Field(default=10, ge=1)
     max_convex_hull: int = Field(default=-1, description="coacd's limit on the number of pieces (-1: none)")
-    refine_depth: int = Field(default=6, ge=0, le=10, description="times a piece closing the hole may be cut in two")
+    refine_depth: int = Field(default=10, ge=0, le=16, description="times a piece closing the hole may be cut in two")
     seed: int = 0
 
 
@@ -90,6 +90,13 @@ def _manifold(v: np.ndarray, f: np.ndarray):
                                                tri_verts=np.asarray(f, dtype=np.uint32)))
 
 
+def _convex(v: np.ndarray):
+    """A convex piece as a manifold, built from its points (a hull mesh in float32 may not be manifold)."""
+    import manifold3d
+
+    return manifold3d.Manifold.hull_points(np.asarray(v, dtype=np.float32))
+
+
 def _vertices(m) -> np.ndarray:
     return np.asarray(m.to_mesh().vert_properties, dtype=float)[:, :3]
 
@@ -126,6 +133,9 @@ def channel(insert_hulls: list[tuple[np.ndarray, np.ndarray]], tip_z_m: float, t
 
 def _intrusion_m(hull_m, channel_m) -> float:
     """Mean depth (m) of a hull inside the channel: 2 × volume / area of the overlap."""
+    a, b = hull_m.bounding_box(), channel_m.bounding_box()
+    if any(a[i] > b[i + 3] or a[i + 3] < b[i] for i in range(3)):
+        return 0.0
     inter = hull_m ^ channel_m
     vol = inter.volume()
     return 0.0 if not vol > 0 else 2.0 * vol / inter.surface_area()
@@ -151,7 +161,9 @@ def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: flo
     Returns (pieces, number of cuts, worst intrusion left in m).
     """
     part_m = _manifold(part_v, part_f)
-    queue = [(v, f, 0, _intrusion_m(_manifold(v, f), channel_m)) for v, f in pieces]
+    if part_m.status().name != "NoError":
+        raise ValueError(f"the part mesh is not a manifold solid for the refinement ({part_m.status().name})")
+    queue = [(v, f, 0, _intrusion_m(_convex(v), channel_m)) for v, f in pieces]
     out, cuts, worst = [], 0, 0.0
     while queue:
         queue.sort(key=lambda q: q[3])
@@ -160,7 +172,7 @@ def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: flo
             out.append((v, f))
             worst = max(worst, intrusion)
             continue
-        piece = _manifold(v, f) ^ part_m  # the part's material this hull stands for
+        piece = _convex(v) ^ part_m  # the part's material this hull stands for
         if piece.num_vert() < 4:
             continue  # the hull covers no material (outside the part): drop it
         c = _vertices(piece).mean(axis=0)
@@ -170,7 +182,7 @@ def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: flo
             for half in piece.split_by_plane(n.tolist(), offset):
                 h = _hull(_vertices(half)) if half.num_vert() >= 4 else None
                 if h is not None:
-                    halves.append((*h, depth + 1, _intrusion_m(_manifold(*h), channel_m)))
+                    halves.append((*h, depth + 1, _intrusion_m(_convex(h[0]), channel_m)))
             if len(halves) < 2:
                 continue
             score = max(q[3] for q in halves)
@@ -186,34 +198,37 @@ def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: flo
 
 
 def merge(pieces, channel_m, tol_m: float):
-    """Greedily replace two hulls by the hull of both while that one stays out of the channel (fewer geoms)."""
-    import manifold3d
+    """Greedily replace two touching hulls by the hull of both while that stays out of the channel (fewer geoms).
 
-    hulls = [np.asarray(v) for v, _ in pieces]
-    boxes = [(v.min(axis=0), v.max(axis=0)) for v in hulls]
-    merged = True
-    while merged and len(hulls) > 1:
-        merged = False
-        order = sorted(range(len(hulls)), key=lambda i: -np.prod(np.ptp(hulls[i], axis=0)))
-        for a in order:
-            lo_a, hi_a = boxes[a]
-            span = np.max(hi_a - lo_a)
-            for b in range(len(hulls)):
-                lo_b, hi_b = boxes[b]
-                if b == a or np.any(lo_b > hi_a + 1e-3 * span) or np.any(hi_b < lo_a - 1e-3 * span):
+    A merged hull whose box misses the channel's box needs no boolean test.
+    """
+    bb = channel_m.bounding_box()
+    ch_lo, ch_hi = np.array(bb[:3]), np.array(bb[3:])
+    hulls = [np.asarray(v, dtype=float) for v, _ in pieces]
+    changed = True
+    while changed and len(hulls) > 1:
+        changed = False
+        a = 0
+        while a < len(hulls):
+            b = a + 1
+            while b < len(hulls):
+                lo_a, hi_a = hulls[a].min(axis=0), hulls[a].max(axis=0)
+                lo_b, hi_b = hulls[b].min(axis=0), hulls[b].max(axis=0)
+                gap = 1e-3 * float(np.max(np.maximum(hi_a, hi_b) - np.minimum(lo_a, lo_b)))
+                if np.any(lo_b > hi_a + gap) or np.any(hi_b < lo_a - gap):
+                    b += 1
                     continue
+                lo, hi = np.minimum(lo_a, lo_b), np.maximum(hi_a, hi_b)
                 both = np.vstack([hulls[a], hulls[b]])
-                m = manifold3d.Manifold.hull_points(both.astype(np.float32))
-                if _intrusion_m(m, channel_m) <= tol_m:
-                    h = _hull(both)
-                    if h is None:
-                        continue
-                    hulls[a], boxes[a] = h[0], (h[0].min(axis=0), h[0].max(axis=0))
-                    del hulls[b], boxes[b]
-                    merged = True
-                    break
-            if merged:
-                break
+                clear = np.any(lo > ch_hi) or np.any(hi < ch_lo) or _intrusion_m(_convex(both), channel_m) <= tol_m
+                h = _hull(both) if clear else None
+                if h is None:
+                    b += 1
+                    continue
+                hulls[a] = h[0]
+                del hulls[b]
+                changed = True
+            a += 1
     out = []
     for v in hulls:
         h = _hull(v)

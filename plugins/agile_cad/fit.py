@@ -41,6 +41,7 @@ def candidate_directions(insert) -> np.ndarray:
     dirs = [vt[0], -vt[0]] + [s * e for e in np.eye(3) for s in (1.0, -1.0)]
     out = []
     for d in dirs:
+        d = np.where(np.abs(d) < 1e-9, 0.0, d)
         d = d / np.linalg.norm(d)
         if all(np.dot(d, o) < 0.999 for o in out):
             out.append(d)
@@ -73,9 +74,7 @@ def free_direction(part, insert, allow_m: float) -> tuple[np.ndarray | None, lis
     if not free:
         return None, tried
     out_dir = insert.center_mass - part.center_mass
-    best = max(free, key=lambda d: float(np.dot(d, out_dir)))
-    snapped = np.where(np.abs(best) < 1e-9, 0.0, best)  # a CAD axis stays exactly that axis
-    return snapped / np.linalg.norm(snapped), tried
+    return max(free, key=lambda d: float(np.dot(d, out_dir))), tried
 
 
 def direction_from_text(text: str) -> np.ndarray:

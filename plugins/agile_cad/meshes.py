@@ -73,7 +73,7 @@ def _read_step(path: Path, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
     verts, faces, offset = [], [], 0
     explorer = TopExp_Explorer(shape, TopAbs_FACE)
     while explorer.More():
-        face = TopoDS.Face_s(explorer.Current())
+        face = TopoDS.Face(explorer.Current())
         loc = TopLoc_Location()
         tri = BRep_Tool.Triangulation_s(face, loc)
         explorer.Next()
@@ -149,6 +149,13 @@ def repair(mesh: LoadedMesh) -> LoadedMesh:
     m.remove_unreferenced_vertices()
     if len(m.faces) < n_f:
         notes.append(f"dropped {n_f - len(m.faces)} degenerate or duplicate faces")
+    try:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            hull_volume = float(m.convex_hull.volume)
+    except Exception:  # noqa: BLE001 - qhull refuses flat point sets: no volume
+        hull_volume = 0.0
+    if not hull_volume > 1e-9 * extent**3:
+        raise MeshError(f"{path}: the mesh has no volume (its vertices lie in a plane or on a line)")
     if not m.is_watertight:
         open_edges = _open_edges(m)
         trimesh.repair.fill_holes(m)
@@ -167,11 +174,7 @@ def repair(mesh: LoadedMesh) -> LoadedMesh:
         m.invert()
         notes.append("turned the faces outward (the file's normals pointed in)")
     trimesh.repair.fix_normals(m)
-    try:
-        hull_volume = float(m.convex_hull.volume)
-    except Exception:  # noqa: BLE001 - qhull refuses flat point sets: no volume
-        hull_volume = 0.0
-    if not m.volume > 1e-9 * extent**3 or not hull_volume > 0:
+    if not m.volume > 1e-9 * extent**3:
         raise MeshError(f"{path}: the mesh has no volume (a flat or zero-thickness surface, "
                         f"volume {m.volume:.3g} in file units)")
     return LoadedMesh(path, np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=np.int64),

@@ -24,10 +24,11 @@ import yaml
 from agile_cad import derive, fit, units as units_mod
 from agile_cad.decompose import (Decomposition, Hulls, cache_key, channel, coacd_pieces, max_penetration_m, merge,
                                  refine)
-from agile_cad.kind import ImportRecord, MeshGeometry
+from agile_cad.kind import ImportRecord, Kind, MeshGeometry
 from agile_cad.meshes import STEP_SUFFIXES, MeshError, need_cad_extra, read_mesh
 from agile_core.errors import ConfigError
 from agile_core.locations import PROJECT_ROOT
+from agile_core.task_file import load_task_spec
 
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
 CACHE_DIR = ".cache/coacd"  # under the tasks folder, beside the task folders
@@ -224,7 +225,10 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
     key = cache_key(part_pf.vertices, part_pf.faces, *[v for v, _ in insert_hulls],
                     settings={**settings, "hull_tol_m": hull_tol_m, "tip_m": tip_m})
     t_dec = time.perf_counter()
-    part_hulls, part_cached = _decomposed(cache, key, make_part)
+    try:
+        part_hulls, part_cached = _decomposed(cache, key, make_part)
+    except ValueError as exc:
+        raise MeshError(f"{part_file}: {exc}; export the part as one closed solid") from None
     say(f"decomposition: {len(part_hulls)} convex pieces of the part, {len(insert_hulls)} of the insert "
         f"({'cached' if part_cached and insert_cached else f'{time.perf_counter() - t_dec:.1f} s'}; "
         f"coacd threshold {dec.threshold:g})")
@@ -302,6 +306,7 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
                   f"# marked in geometry.source. Edit goal_cloud/env/ppo here; to change the import, re-run\n"
                   f"# `agile task new {name} ... --force` with --units/--axis/--assembled-pose/--clearance-mm.\n")
         (tmp / "task.yaml").write_text(header + dump_yaml(doc))
+        load_task_spec(tmp / "task.yaml", {Kind.name: Kind()})  # what `agile learn` will read back
         old = None
         if target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{name}.old-", dir=tasks_dir))

@@ -30,6 +30,6 @@ def check_units(units: str, part_file, part_extent: float, insert_file, insert_e
             fits = lo <= extent * SCALE_TO_M[other] <= hi
             raise MeshError(
                 f"{path}: unit error? the {what} is {size_m * 1e3:.6g} mm across with --units {units} "
-                f"(a {what} is {lo * 1e3:g} mm to {hi * 1e3:g} mm)"
+                f"(expected {lo * 1e3:g} mm to {hi * 1e3:g} mm)"
                 + (f"; the file looks like {other}: pass --units {other}" if fits else "; check the file's scale")
             )
