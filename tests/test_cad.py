@@ -296,7 +296,7 @@ def test_symlink_escaping_the_task_folder_is_refused(imported, tmp_path):
     shutil.copyfile(copy / "hulls" / "part_000.stl", outside)
     (copy / "hulls" / "part_000.stl").unlink()
     (copy / "hulls" / "part_000.stl").symlink_to(outside)
-    with pytest.raises(ConfigError, match="escapes the task folder"):
+    with pytest.raises(ConfigError, match="outside the file's folder"):
         AssemblyTask(copy).geoms()
 
 

@@ -13,8 +13,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from agile_core.errors import ConfigError
 from agile_core.interfaces import TaskGeometry
+from agile_core.safe_paths import resolve_inside
 from agile_cad.decompose import Decomposition
 
 MESH_FILE_SUFFIXES = (".stl", ".obj")
@@ -77,19 +77,6 @@ class MeshGeometry(_Strict):
         return [_inside_path(p) for p in v]
 
 
-def resolve_inside(data_dir: Path, rel: str, where: str) -> Path:
-    """``data_dir / rel`` resolved (symlinks too); ConfigError if it leaves the folder or does not exist."""
-    root = Path(data_dir).resolve()
-    path = (root / rel).resolve()
-    yaml_file = Path(data_dir) / "task.yaml"
-    if not path.is_relative_to(root):
-        raise ConfigError(f"{yaml_file}: {where}: '{rel}' escapes the task folder {data_dir}; "
-                          f"mesh paths must be relative paths inside it")
-    if not path.is_file():
-        raise ConfigError(f"{yaml_file}: {where}: no such file '{rel}' in {data_dir}; re-run `agile task new`")
-    return path
-
-
 def mesh_geom(name: str, body: str, mesh_file: Path) -> dict:
     return {"name": name, "body": body, "type": "mesh", "mesh_file": str(mesh_file), "size_m": [],
             "pos_m": [0.0, 0.0, 0.0], "quat_wxyz": [1.0, 0.0, 0.0, 0.0]}
@@ -99,9 +86,10 @@ def mesh_task(g: MeshGeometry, data_dir: Path) -> TaskGeometry:
     geoms = []
     for body, field, files in (("part", "part_hulls", g.part_hulls), ("object", "insert_hulls", g.insert_hulls)):
         for i, rel in enumerate(files):
-            geoms.append(mesh_geom(f"{body}_hull{i}", body, resolve_inside(data_dir, rel, f"geometry.{field}[{i}]")))
+            path = resolve_inside(Path(data_dir) / "task.yaml", rel, f"geometry.{field}[{i}]")
+            geoms.append(mesh_geom(f"{body}_hull{i}", body, path))
     for field in ("part_mesh", "insert_mesh"):
-        resolve_inside(data_dir, getattr(g, field), f"geometry.{field}")
+        resolve_inside(Path(data_dir) / "task.yaml", getattr(g, field), f"geometry.{field}")
     return TaskGeometry(geoms, np.array([0.0, 0.0, -g.assembled_depth_mm * 1e-3]), g.insert_length_mm * 1e-3,
                         g.clearance_mm * 1e-3)
 
