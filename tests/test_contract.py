@@ -138,7 +138,7 @@ def test_a_task_yaml_naming_an_unloaded_kind_says_so(cell, cli, monkeypatch):
 
     monkeypatch.setenv("AGILE_LOAD_PLUGINS", ",".join(BUILTIN_PLUGINS))  # the kind's plugin is not loaded
     r = cli("reach", TASK, "--robots", "panda")
-    _one_line_error(r, r"task.yaml: geometry.kind: unknown task kind 'slot'; available: connector_insertion, "
+    _one_line_error(r, r"task.yaml: geometry.kind: unknown task kind 'slot'; available: connector_insertion, mesh, "
                        r"peg_in_hole, screwing.*plugin")
 
 
