@@ -68,7 +68,9 @@ class AssemblyTask:
                               f"({type(geometry).__name__}); expected a TaskGeometry with geoms")
         for g in geometry.geoms:  # dimensions that are each valid can still leave no material (a wall < 0)
             size = np.asarray(g.get("size_m", []), dtype=float)
-            if not (size.size and np.all(np.isfinite(size)) and np.all(size > 0)):
+            if g.get("type") == "mesh":  # size_m is unused: the mesh file is the shape
+                pass
+            elif not (size.size and np.all(np.isfinite(size)) and np.all(size > 0)):
                 raise ConfigError(
                     f"{self.data_dir / 'task.yaml'}: geometry: these dimensions give geom '{g.get('name')}' the size "
                     f"{[float(f'{v:.4g}') for v in size]} m; every size must be > 0: check the geometry's mm values"
