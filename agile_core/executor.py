@@ -42,6 +42,7 @@ EXECUTORS = ("local", "process", "ray")
 RAY_INSTALL_HINT = "pip install -e '.[ray]' (or: pip install 'ray[default]==2.61.0')"
 CONNECT_TIMEOUT_S = 5.0  # a Ray address that does not answer within this is reported, not waited for
 STOP_TIMEOUT_S = 3.0  # terminate -> kill grace period for pool workers
+LOCAL_OBJECT_STORE_BYTES = 512 * 1024**2  # a local Ray's shared memory: items and results here are small
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -398,7 +399,8 @@ class RayExecutor:
             if address:
                 kwargs["address"] = address
             else:
-                kwargs.update(num_cpus=workers or cpu_count(), address="local")
+                kwargs.update(num_cpus=workers or cpu_count(), address="local",
+                              object_store_memory=LOCAL_OBJECT_STORE_BYTES)
             os.environ.setdefault("RAY_gcs_rpc_server_connect_timeout_s", str(int(CONNECT_TIMEOUT_S)))
             try:
                 ray.init(**kwargs)

@@ -84,6 +84,33 @@ def bench_learn(executors: list[str], frames: int) -> dict[str, float]:
     return times
 
 
+def validate_costs(task: str, runs: int, robots_dirs: list[str]) -> None:
+    """In-process: the driver's share and the cost of one simulation run; the projection to C cores."""
+    from agile_core.cell import Cell
+    from agile_core.executor import LocalExecutor
+    from agile_physics.validate import validate
+
+    class Recording(LocalExecutor):
+        def map(self, fn, items, *, retries=1):
+            self.outcomes = super().map(fn, items, retries=retries)
+            return self.outcomes
+
+    ex = Recording()
+    t0 = time.perf_counter()
+    validate(Cell(robots_dir=[Path(d) for d in robots_dirs]), task, runs=runs, executor=ex)
+    total = time.perf_counter() - t0
+    sims = [o.value for o in ex.outcomes if o.value.runs]
+    n_runs = sum(len(s.runs) for s in sims)
+    sim_s = sum(o.wall_s for o in ex.outcomes)
+    per_run = sim_s / max(1, n_runs)
+    driver = total - sim_s
+    print(f"per-item costs (in-process, after imports): driver {driver:.1f} s (allocation, ranking), "
+          f"{n_runs} runs x {per_run:.2f} s (scene build included)")
+    print("  projected validate time on C cores, ceil(runs / C) rounds of one run: "
+          + ", ".join(f"C={c}: {driver + -(-n_runs // c) * per_run:.0f} s" for c in sorted({1, 2, 8, 32, n_runs}) if c <= n_runs)
+          + " (+ start-up: imports ~3 s, a local Ray ~6 s)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="peg_in_hole")
@@ -106,6 +133,7 @@ def main() -> None:
     print(f"before: {load()}")
     if not a.skip_validate:
         bench_validate(executors, a.task, a.runs, a.robots_dir or ["docs/physics_variants"])
+        validate_costs(a.task, a.runs, a.robots_dir or ["docs/physics_variants"])
     if not a.skip_learn:
         bench_learn(executors, a.learn_frames)
     print(f"after:  {load()}")

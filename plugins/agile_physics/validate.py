@@ -185,6 +185,17 @@ def _split(item: SimulationItem, chunks: int) -> list[SimulationItem]:
     return [replace(item, first_run=int(a), last_run=int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
 
+def _chunks(workers: int, items: list[SimulationItem]) -> int:
+    """Slices per robot: >= 4 items per worker, and a multiple of the workers so the last round is full."""
+    n = sum(1 for it in items if it.robot_path is not None and it.robot_path.feasible)
+    if workers <= 1 or n == 0:
+        return 1
+    c = -(-4 * workers // n)
+    while (n * c) % workers and c < max(it.runs for it in items):
+        c += 1
+    return c
+
+
 def _merge(parts: list[RobotSimulation]) -> RobotSimulation:
     sim = replace(parts[0], runs=[r for p in parts for r in p.runs])
     if any(not p.feasible for p in parts):  # a chunk whose worker died: the robot is reported failed
@@ -230,9 +241,7 @@ def validate(
         for robot in run.robots:
             progress(robot.spec.name)
     executor = executor or LocalExecutor()
-    # Enough items to keep every worker busy to the end (>= 4 per worker), each a slice of one robot's runs.
-    chunks = 1 if executor.workers <= 1 else -(-4 * executor.workers // max(1, len(items)))
-    split = [_split(it, chunks) for it in items]
+    split = [_split(it, _chunks(executor.workers, items)) for it in items]
     flat = [part for parts in split for part in parts]
     done = iter(zip(flat, executor.map(simulate_item, flat)))
     sims = [_merge([o.value if o.ok else _failed(p, o.error) for p, o in (next(done) for _ in parts)])
