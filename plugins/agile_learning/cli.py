@@ -94,7 +94,8 @@ def register(app: typer.Typer) -> None:
         if len(names) > 1 or all_tasks or executor != "local":
             return learn_many_command(names, overrides, seed=seed, out=out, resume=resume, install=install,
                                       eval_every=eval_every, stop_at=stop_at, executor=executor,
-                                      ray_address=ray_address, workers=workers, json_out=json_out)
+                                      ray_address=ray_address, workers=workers, json_out=json_out,
+                                      all_tasks=all_tasks)
         cfg = task.ppo.model_validate({**task.ppo.model_dump(), **overrides})
         out_dir = out or Path("out") / "learn" / task.name
         if not resume and (out_dir / "checkpoint.pt").exists():

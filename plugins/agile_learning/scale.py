@@ -56,18 +56,17 @@ def learnable_task_names(registry) -> list[str]:
     return sorted(n for n, t in registry.tasks.items() if isinstance(t, LearnableTask))
 
 
-def learn_many(items: list[LearnItem], out_root: Path, executor) -> list[dict]:
-    """Train every item through ``executor``; write ``out_root/TASK/...``; one summary per task (in order).
+def learn_many(items: list[LearnItem], out_dirs: list[Path], executor) -> list[dict]:
+    """Train every item through ``executor``; write item i's files into ``out_dirs[i]``; one summary per task.
 
     A task whose training failed (or whose worker died) has ``"error"`` and no files; the others complete.
     """
-    for item in items:
-        if (out_root / item.task / "checkpoint.pt").exists():
-            raise UsageError(f"{out_root / item.task / 'checkpoint.pt'} exists; choose another --out "
+    for out_dir in out_dirs:
+        if (out_dir / "checkpoint.pt").exists():
+            raise UsageError(f"{out_dir / 'checkpoint.pt'} exists; choose another --out "
                              "(--resume continues one task: agile learn TASK --resume)")
     summaries = []
-    for item, outcome in zip(items, executor.map(learn_item, items)):
-        out_dir = out_root / item.task
+    for item, out_dir, outcome in zip(items, out_dirs, executor.map(learn_item, items)):
         summary: dict[str, Any] = {"task": item.task, "seed": item.seed, "out": str(out_dir), "worker": outcome.worker}
         if not outcome.ok:
             summaries.append({**summary, "error": outcome.error})
@@ -155,7 +154,7 @@ def task_names_of(names: list[str] | None, all_tasks: bool, collector_workers: i
 
 def learn_many_command(names: list[str], overrides: dict, *, seed: int, out: Path | None, resume: bool,
                        install: bool, eval_every: int, stop_at: float | None, executor: str,
-                       ray_address: str | None, workers: int | None, json_out: bool) -> None:
+                       ray_address: str | None, workers: int | None, json_out: bool, all_tasks: bool = False) -> None:
     """``agile learn A B ...`` / ``--all`` / ``--executor``: one policy per task, a table (or JSON) at the end."""
     import typer
 
@@ -166,13 +165,15 @@ def learn_many_command(names: list[str], overrides: dict, *, seed: int, out: Pat
     if resume:
         raise UsageError(f"--resume continues one task's checkpoint; got {', '.join(names)} "
                          "(run agile learn TASK --resume)")
-    out_root = out or Path("out") / "learn"
+    # One task: OUT is its folder, as with the in-process `agile learn TASK`; several: OUT/TASK each.
+    out_dirs = ([out or Path("out") / "learn" / names[0]] if len(names) == 1 and not all_tasks
+                else [(out or Path("out") / "learn") / n for n in names])
     items = [LearnItem(n, overrides, seed, eval_every, None if stop_at is None else (stop_at, 1.0 - stop_at))
              for n in names]
     with make_executor(executor, workers=workers, ray_address=ray_address, warmup=default_registry) as ex:
         if not json_out:
             typer.echo(f"learning {len(items)} task(s) on {ex.name} ({ex.workers} worker(s))", err=True)
-        summaries = learn_many(items, out_root, ex)
+        summaries = learn_many(items, out_dirs, ex)
     reg = default_registry()
     for s in summaries:
         if install and "error" not in s:
