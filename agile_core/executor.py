@@ -377,8 +377,10 @@ def check_reachable(address: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
 
 
 def _ray_call(fn: Callable, item: Any) -> tuple[bool, Any, float, str]:
+    import ray
+
     ok, value, wall = _call(fn, item)
-    return ok, value, wall, f"pid {os.getpid()}"
+    return ok, value, wall, f"pid {os.getpid()} on node {ray.get_runtime_context().get_node_id()[:8]}"
 
 
 class RayExecutor:
