@@ -1,19 +1,25 @@
-"""PPO time-to-95 %: our TorchRL PPO vs Stable-Baselines3 PPO on our peg-in-hole environment.
+"""PPO time to 95 %: our TorchRL PPO vs Stable-Baselines3 PPO on our three tasks, 3 seeds each.
 
 Both learn the same kinematic env (:class:`KinematicBatch`; SB3 through a
-``VecEnv`` adapter over the same batched MuJoCo checks), in the same run,
-with the same wall-clock cap. Success is measured the same way for both: a
-deterministic rollout on 200 held-out goals every few updates; the clock
-stops at the first evaluation with success >= 0.95 and collision <= 0.05.
+``VecEnv`` adapter over the same batched MuJoCo checks), in the same run and
+process, one after the other. Success is measured the same way for both: a
+deterministic rollout on 200 held-out goals every ``--eval-every-frames``
+frames (counted in both clocks); the clock stops at the first evaluation with
+success >= 0.95 and collision <= 0.05.
 
-Peers: SB3 PPO with the same network sizes (64, 64) and, by default, the same
-rollout/update shape as ours (256 envs x 64 steps, 8 epochs, minibatch 2048,
-lr 1e-3); ``--sb3-defaults`` runs SB3's own defaults instead (8 envs,
-n_steps 2048, batch 64, 10 epochs, lr 3e-4). If a side does not reach the
-target within the cap, its time is reported as the cap (a lower bound) and
-the notes say so.
+Peers, each with 3 seeds per task: SB3 PPO with its own defaults (8 envs,
+n_steps 2048, batch 64, 10 epochs, lr 3e-4; its default network, 64x64, is
+also ours) and SB3 PPO with our rollout/update shape and network sizes (the
+task's ``ppo`` section). Per task the peer is the SB3 variant with the lower
+median time. A run that does not reach the target stops at its cap and counts
+as the cap (for SB3 that makes the ratio a lower bound). SB3's cap is
+``--cap-factor`` x our median on the task (so the bench answers "at least
+that many times faster?" without running SB3 for minutes), at least
+``--min-peer-cap-s``. Printed: per-task medians, ratio, frames to 95 % and
+env steps/s including training; the last JSON line's ``ratio`` is the worst
+task's ratio.
 
-Usage: .venv/bin/python benchmarks/bench_ppo.py [--cap-s 600] [--seed 0] [--sb3-defaults]
+Usage: .venv/bin/python benchmarks/bench_ppo.py [--tasks peg_in_hole,...] [--seeds 0,1,2] [--cap-s 120]
 Needs the ``bench`` extras (stable-baselines3, gymnasium).
 """
 
@@ -21,6 +27,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -36,10 +44,12 @@ from agile_tasks.task import AssemblyTask
 PROJECT = Path(__file__).resolve().parents[1]
 TARGET = (0.95, 0.05)
 EVAL_EPISODES = 200
+TASKS = ["peg_in_hole", "screwing", "connector_insertion"]
 
 
-def run_ours(task, seed: int, cap_s: float) -> dict:
+def run_ours(task, seed: int, cap_s: float, eval_every_frames: int) -> dict:
     cfg = task.spec.ppo.model_copy(update={"frames": 50_000_000})
+    eval_every = max(1, eval_every_frames // cfg.frames_per_batch)
     t0 = time.perf_counter()
     state = {"hit": None, "last": None}
 
@@ -52,18 +62,17 @@ def run_ours(task, seed: int, cap_s: float) -> dict:
 
     with tempfile.TemporaryDirectory() as d:
         try:
-            res = train(task, cfg, Path(d), seed=seed, eval_every=5, eval_episodes=EVAL_EPISODES,
-                        on_batch=on_batch, write_nominal=False, stop_at=TARGET)
-            frames = res.frames
-            fps = res.frames / max(res.wall_s, 1e-9)
+            train(task, cfg, Path(d), seed=seed, eval_every=eval_every, eval_episodes=EVAL_EPISODES,
+                  on_batch=on_batch, write_nominal=False, stop_at=TARGET)
         except TimeoutError:
-            frames = state["last"]["frames"]
-            fps = frames / (time.perf_counter() - t0)
+            pass
+    wall = time.perf_counter() - t0
+    frames = state["last"]["frames"] if state["last"] else 0
     hit = state["hit"]
-    return {"time_s": hit[0] if hit else None, "frames": hit[1] if hit else frames, "fps": fps}
+    return {"time_s": hit[0] if hit else None, "frames": hit[1] if hit else frames, "fps": frames / wall}
 
 
-def run_sb3(task, seed: int, cap_s: float, defaults: bool) -> dict:
+def run_sb3(task, seed: int, cap_s: float, defaults: bool, eval_every_frames: int) -> dict:
     import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -124,68 +133,96 @@ def run_sb3(task, seed: int, cap_s: float, defaults: bool) -> dict:
             a, _ = self.model.predict(obs.numpy(), deterministic=True)
             return torch.from_numpy(np.clip(a, -1, 1))
 
+    p = task.spec.ppo
     if defaults:
         env = KinematicVecEnv(8)
-        kw = dict(policy_kwargs=dict(net_arch=[64, 64]))
+        kw = {}
     else:
-        env = KinematicVecEnv(256)
-        kw = dict(n_steps=64, batch_size=2048, n_epochs=8, learning_rate=1e-3, ent_coef=0.0,
-                  policy_kwargs=dict(net_arch=[64, 64]))
+        env = KinematicVecEnv(p.n_envs)
+        kw = dict(n_steps=p.frames_per_batch // p.n_envs, batch_size=p.minibatch_size, n_epochs=p.epochs,
+                  learning_rate=p.lr, ent_coef=p.entropy_coeff, gamma=p.gamma, gae_lambda=p.lmbda,
+                  policy_kwargs=dict(net_arch=list(p.hidden)))
     model = PPO("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kw)
     t0 = time.perf_counter()
-    state = {"hit": None, "rollouts": 0}
+    state = {"hit": None, "next_eval": eval_every_frames}
 
     class Stop(BaseCallback):
         def _on_step(self):
-            return time.perf_counter() - t0 < cap_s
+            return state["hit"] is None and time.perf_counter() - t0 < cap_s
 
         def _on_rollout_end(self):
-            state["rollouts"] += 1
-            if state["rollouts"] % 5 == 0:
-                ev = policy_stats(task, Policy(self.model), EVAL_EPISODES, seed=10_000 + state["rollouts"])
+            if self.num_timesteps >= state["next_eval"]:
+                state["next_eval"] += eval_every_frames
+                ev = policy_stats(task, Policy(self.model), EVAL_EPISODES, seed=10_000 + self.num_timesteps)
                 if ev["success_rate"] >= TARGET[0] and ev["collision_rate"] <= TARGET[1]:
                     state["hit"] = (time.perf_counter() - t0, self.num_timesteps)
-                    self.model._stop = True
 
-        def _on_rollout_start(self):
-            pass
-
-    class StopOnHit(Stop):
-        def _on_step(self):
-            return super()._on_step() and state["hit"] is None
-
-    model.learn(total_timesteps=50_000_000, callback=StopOnHit())
+    model.learn(total_timesteps=50_000_000, callback=Stop())
     wall = time.perf_counter() - t0
     hit = state["hit"]
     return {"time_s": hit[0] if hit else None, "frames": hit[1] if hit else model.num_timesteps,
             "fps": model.num_timesteps / wall}
 
 
+def _median_time(runs: list[dict], cap: float) -> float:
+    return statistics.median([r["time_s"] if r["time_s"] is not None else cap for r in runs])
+
+
+def _fmt(runs: list[dict]) -> str:
+    return ", ".join(f"{r['time_s']:.1f} s" if r["time_s"] is not None else "miss" for r in runs)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--cap-s", type=float, default=600.0)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--sb3-defaults", action="store_true")
+    ap.add_argument("--tasks", default=",".join(TASKS))
+    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--cap-s", type=float, default=90.0, help="cap of each of our runs")
+    ap.add_argument("--cap-factor", type=float, default=2.5, help="SB3's cap = this x our median on the task")
+    ap.add_argument("--min-peer-cap-s", type=float, default=30.0)
+    ap.add_argument("--eval-every-frames", type=int, default=32768)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    task = AssemblyTask(PROJECT / "tasks" / "peg_in_hole")
-    ours = run_ours(task, args.seed, args.cap_s)
-    print(f"ours (TorchRL PPO): {ours}")
-    peer = run_sb3(task, args.seed, args.cap_s, args.sb3_defaults)
-    print(f"peer (SB3 PPO{' defaults' if args.sb3_defaults else ', same shape'}): {peer}")
-    t_ours = ours["time_s"] or args.cap_s
-    t_peer = peer["time_s"] or args.cap_s
-    notes = [f"peg_in_hole, seed {args.seed}, cap {args.cap_s:.0f} s, target success>=0.95 & collision<=0.05 "
-             f"on {EVAL_EPISODES} held-out goals (deterministic), checked every 5 updates"]
-    notes.append(f"frames: ours {ours['frames']}, sb3 {peer['frames']}")
-    notes.append(f"env steps/s incl. training: ours {ours['fps'] or 0:,.0f}, sb3 {peer['fps']:,.0f}")
-    if ours["time_s"] is None:
-        notes.append("ours did not reach the target within the cap (time = cap)")
-    if peer["time_s"] is None:
-        notes.append("sb3 did not reach the target within the cap (time = cap, ratio is a lower bound)")
-    notes.append("2 shared cores")
-    print(json.dumps({"bench": "ppo", "ours": round(t_ours, 1), "peer": round(t_peer, 1), "unit": "s to 95 %",
-                      "ratio": round(t_peer / t_ours, 2), "better": "lower", "notes": "; ".join(notes)}))
+    seeds = [int(s) for s in args.seeds.split(",")]
+    load_before = os.getloadavg()[0]
+    t_start = time.perf_counter()
+    per_task = {}
+    for name in args.tasks.split(","):
+        task = AssemblyTask(PROJECT / "tasks" / name)
+        ours = [run_ours(task, s, args.cap_s, args.eval_every_frames) for s in seeds]
+        t_ours = _median_time(ours, args.cap_s)
+        peer_cap = max(args.min_peer_cap_s, args.cap_factor * t_ours)
+        peers = {}
+        for label, defaults in (("sb3-defaults", True), ("sb3-our-shape", False)):
+            peers[label] = [run_sb3(task, s, peer_cap, defaults, args.eval_every_frames) for s in seeds]
+        label = min(peers, key=lambda k: _median_time(peers[k], peer_cap))
+        t_peer = _median_time(peers[label], peer_cap)
+        peer_missed = sum(r["time_s"] is None for r in peers[label])
+        row = {
+            "ours_s": round(t_ours, 1), "peer_s": round(t_peer, 1), "peer": label, "ratio": round(t_peer / t_ours, 2),
+            "ratio_is_lower_bound": peer_missed > len(seeds) // 2,
+            "ours_runs": _fmt(ours), "peer_runs": {k: _fmt(v) for k, v in peers.items()},
+            "frames_to_95_ours": int(statistics.median([r["frames"] for r in ours])),
+            "frames_to_95_peer": int(statistics.median([r["frames"] for r in peers[label]])),
+            "fps_ours": round(statistics.median([r["fps"] for r in ours])),
+            "fps_peer": {k: round(statistics.median([r["fps"] for r in v])) for k, v in peers.items()},
+            "ours_missed": sum(r["time_s"] is None for r in ours), "peer_cap_s": round(peer_cap, 1),
+        }
+        per_task[name] = row
+        print(json.dumps({"task": name, **row}), flush=True)
+    worst = min(per_task, key=lambda k: per_task[k]["ratio"])
+    w = per_task[worst]
+    notes = [f"worst task {worst}: ours {w['ours_s']} s vs {w['peer']} {w['peer_s']} s (median of seeds {args.seeds})"]
+    for name, r in per_task.items():
+        notes.append(f"{name}: ours {r['ours_s']} s / {r['frames_to_95_ours']:,} frames / {r['fps_ours']:,} steps/s, "
+                     f"{r['peer']} {r['peer_s']} s{' (cap, lower bound)' if r['ratio_is_lower_bound'] else ''} / "
+                     f"{r['frames_to_95_peer']:,} frames, ratio {r['ratio']}")
+    notes.append(f"target success>={TARGET[0]} & collision<={TARGET[1]} on {EVAL_EPISODES} held-out goals "
+                 f"(deterministic) every {args.eval_every_frames} frames; our cap {args.cap_s:.0f} s, "
+                 f"SB3 cap {args.cap_factor} x our median")
+    notes.append(f"2 shared cores, load average {load_before:.1f} at start, {os.getloadavg()[0]:.1f} at end; "
+                 f"bench took {time.perf_counter() - t_start:.0f} s")
+    print(json.dumps({"bench": "ppo", "ours": w["ours_s"], "peer": w["peer_s"], "unit": "s to 95 %",
+                      "ratio": w["ratio"], "better": "lower", "notes": "; ".join(notes)}))
 
 
 if __name__ == "__main__":

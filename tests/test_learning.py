@@ -160,3 +160,128 @@ def test_learn_and_check_policy_cli(tmp_path, cli):
     stats = json.loads(r.stdout)
     assert {"task", "episodes", "success_rate", "collision_rate", "mean_steps"} <= set(stats)
     assert stats["episodes"] == 20 and stats["success_rate"] == 1.0 and stats["collision_rate"] == 0.0
+
+
+def test_lean_collector_log_prob_matches_the_torchrl_actor():
+    from agile_learning.collect import LeanCollector
+    from agile_learning.ppo import build_modules
+
+    t = task("peg_in_hole")
+    cfg = small(t, frames=2048)
+    col = LeanCollector(t, 16, 8, seed=0)
+    net, actor, _ = build_modules(col.obs_dim, col.act_dim, cfg)
+    with torch.no_grad():
+        net.body[-1].weight.normal_(0, 0.3)  # a policy that moves, so episodes end inside the batch
+    data = col.collect(net)
+    assert data.batch_size == torch.Size([16, 8])
+    # The log-prob written during collection is the one ClipPPOLoss recomputes from the actor (ratio 1).
+    with torch.no_grad():
+        dist = actor.get_dist(data.select("observation").clone())
+        np.testing.assert_allclose(dist.log_prob(data["action"]), data["sample_log_prob"], rtol=1e-5, atol=1e-5)
+    # Consecutive steps chain: the next observation is the following observation unless the episode ended.
+    done = data["next", "done"][..., 0]
+    same = torch.isclose(data["next", "observation"][:, :-1], data["observation"][:, 1:]).all(-1)
+    assert same[~done[:, :-1]].all()
+
+
+def test_frames_are_rounded_to_whole_env_steps_and_never_overshoot(tmp_path):
+    from agile_learning.ppo import planned_frames
+
+    t = task("peg_in_hole")
+    cfg = small(t, frames=3000)  # 64 envs x 32 steps per batch: 2048 + a shortened 1024 batch
+    assert planned_frames(cfg) == 3008 and planned_frames(cfg, 4096) == 4096
+    res = train(t, cfg, tmp_path, seed=0, eval_every=0, write_nominal=False)
+    assert [r["frames"] for r in res.history] == [2048, 3008]
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=True)["frames"] == 3008
+
+
+def test_learn_cli_refuses_frames_0_and_reports_nothing_to_train_on_resume(tmp_path, cli):
+    out = tmp_path / "run"
+    r = cli("learn", "peg_in_hole", "--frames", "0", "--out", str(out))
+    assert r.exit_code == 2 and "--frames 0" in r.output and not out.exists()
+    args = ["--n-envs", "64", "--frames-per-batch", "1024", "--minibatch-size", "512", "--epochs", "1", "--out", str(out)]
+    r = cli("learn", "peg_in_hole", "--frames", "2048", "--eval-every", "1", *args)
+    assert r.exit_code == 0, r.output
+    # Not a terminal: plain progress lines, ending exactly at the total.
+    lines = [ln for ln in r.stdout.splitlines() if "/2,048 frames" in ln]
+    assert lines and lines[0].startswith("peg_in_hole: 1,024/2,048 frames") and "2,048/2,048 frames" in lines[-1]
+    assert "trained 2,048 frames" in r.stdout
+    before = (out / "checkpoint.pt").read_bytes()
+    r = cli("learn", "peg_in_hole", "--resume", "--frames", "1500", *args)
+    assert r.exit_code == 0 and "already has 2,048 frames" in r.stdout and "nothing to train" in r.stdout
+    assert "trained" not in r.stdout and (out / "checkpoint.pt").read_bytes() == before
+    # Resuming further: the progress continues from the checkpoint's frame count.
+    r = cli("learn", "peg_in_hole", "--resume", "--frames", "3072", "--eval-every", "1", *args)
+    assert r.exit_code == 0, r.output
+    lines = [ln for ln in r.stdout.splitlines() if "/3,072 frames" in ln]
+    assert lines == [lines[0]] and lines[0].startswith("peg_in_hole: 3,072/3,072 frames")
+    assert "trained 1,024 frames" in r.stdout and "3,072 frames" in r.stdout
+
+
+def _start_learning(out: Path, frames: int = 50_000_000):
+    import subprocess
+    import sys
+
+    agile = Path(sys.executable).with_name("agile")
+    cmd = [str(agile), "learn", "peg_in_hole", "--frames", str(frames), "--n-envs", "64", "--frames-per-batch", "1024",
+           "--minibatch-size", "512", "--epochs", "1", "--eval-every", "0", "--out", str(out)]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PROJECT)
+
+
+def _wait_for_checkpoint(proc, path: Path, min_frames: int, timeout_s: float = 120.0) -> None:
+    import time
+
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        assert proc.poll() is None, proc.communicate()
+        if path.is_file():
+            try:
+                if torch.load(path, weights_only=True)["frames"] >= min_frames:
+                    return
+            except Exception:  # noqa: BLE001 - a half-visible file would be a bug, but the rename is atomic
+                raise
+        time.sleep(0.1)
+    proc.kill()
+    raise AssertionError("no checkpoint written in time")
+
+
+@pytest.mark.slow
+def test_sigint_writes_a_checkpoint_and_exits_130(tmp_path):
+    import signal
+
+    proc = _start_learning(tmp_path)
+    _wait_for_checkpoint(proc, tmp_path / "checkpoint.pt", 1024)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "--resume" in err and "Traceback" not in err
+    ck = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert ck["frames"] >= 1024 and ck["frames"] % 1024 == 0
+    assert load_policy(tmp_path / "policy.pt", "peg_in_hole").obs_dim == 6
+
+
+@pytest.mark.slow
+def test_sigkill_at_a_random_moment_leaves_a_resumable_checkpoint(tmp_path, cli):
+    import random
+    import time
+
+    proc = _start_learning(tmp_path)
+    _wait_for_checkpoint(proc, tmp_path / "checkpoint.pt", 1024)
+    time.sleep(random.uniform(0.0, 2.0))  # anywhere in a batch: collecting, updating or saving
+    proc.kill()
+    proc.communicate()
+    ck = torch.load(tmp_path / "checkpoint.pt", weights_only=True)  # loadable, whatever moment it died
+    done = int(ck["frames"])
+    assert done >= 1024 and done % 1024 == 0
+    r = cli("learn", "peg_in_hole", "--resume", "--frames", str(done + 2048), "--n-envs", "64",
+            "--frames-per-batch", "1024", "--minibatch-size", "512", "--epochs", "1", "--eval-every", "0",
+            "--out", str(tmp_path), "--json")
+    assert r.exit_code == 0, r.output
+    import json
+
+    summary = json.loads(r.stdout[r.stdout.index("{"):])
+    assert summary["frames"] == done + 2048 and summary["frames_trained"] == 2048
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=True)["frames"] == done + 2048
+    steps = _csv_steps(tmp_path / "logs" / "scalars" / "reward.csv")
+    assert steps == sorted(set(steps)) and steps[-2:] == [done + 1024, done + 2048]
+    assert not list(tmp_path.glob(".*.tmp"))

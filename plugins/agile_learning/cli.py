@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+import sys
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -39,6 +41,56 @@ def _parse_hidden(text: Optional[str]) -> Optional[list[int]]:
     return sizes
 
 
+@contextmanager
+def _progress(name: str, start: int, total: int, enabled: bool):
+    """Yield an ``on_batch(row)`` callback that shows training progress from ``start`` to ``total`` frames.
+
+    A live rich bar on a terminal; otherwise (a pipe, a log file, CI) one
+    plain line per evaluation and at the end, so nothing depends on cursor
+    control. Both stop at ``total``: the bar never overshoots.
+    """
+    if not enabled:
+        yield None
+        return
+
+    def fmt_eval(row: dict) -> str | None:
+        return f"{row['eval_success']:.0%}/{row['eval_collision']:.0%}" if "eval_success" in row else None
+
+    if not sys.stdout.isatty():
+        def on_line(row: dict) -> None:
+            ev = fmt_eval(row)
+            if ev or row["frames"] >= total:
+                typer.echo(f"{name}: {min(row['frames'], total):,}/{total:,} frames, reward {row['reward']:.2f}, "
+                           f"success {row['success_rate']:.1%}, eval {ev or '-'}, {row['wall_s']:.1f} s")
+
+        yield on_line
+        return
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(
+        TextColumn(f"[bold]{name}"),
+        BarColumn(),
+        TextColumn("{task.completed:,}/{task.total:,} frames"),
+        TextColumn("reward {task.fields[reward]:7.2f}"),
+        TextColumn("success {task.fields[success]:5.1%}"),
+        TextColumn("eval {task.fields[eval]}"),
+        TimeElapsedColumn(),
+        transient=False,
+    )
+    with progress:
+        bar = progress.add_task("learn", total=total, completed=start, reward=0.0, success=0.0, eval="-")
+
+        def on_batch(row: dict) -> None:
+            fields = dict(reward=row["reward"], success=row["success_rate"])
+            ev = fmt_eval(row)
+            if ev:
+                fields["eval"] = ev
+            progress.update(bar, completed=min(row["frames"], total), **fields)
+
+        yield on_batch
+
+
 def register(app: typer.Typer) -> None:
     @app.command("learn")
     def learn(
@@ -72,9 +124,7 @@ def register(app: typer.Typer) -> None:
         json_out: bool = JsonOpt,
     ) -> None:
         """Train TASK's disassembly policy with PPO and write policy.pt, nominal.npz, checkpoint.pt, logs/."""
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        from agile_learning.ppo import NOMINAL, POLICY, first_reaching, train
+        from agile_learning.ppo import NOMINAL, POLICY, TrainingInterrupted, first_reaching, planned_frames, train
 
         from agile_learning.scale import learn_many_command, task_names_of
 
@@ -91,6 +141,8 @@ def register(app: typer.Typer) -> None:
         }
         if frames is not None and frames < 0:
             raise UsageError(f"--frames {frames}: must be >= 0")
+        if frames == 0 and not resume:
+            raise UsageError("--frames 0 trains nothing; pass --resume to rewrite the nominal path of a checkpoint")
         if len(names) > 1 or all_tasks or executor != "local":
             return learn_many_command(names, overrides, seed=seed, out=out, resume=resume, install=install,
                                       eval_every=eval_every, stop_at=stop_at, executor=executor,
@@ -100,42 +152,35 @@ def register(app: typer.Typer) -> None:
         out_dir = out or Path("out") / "learn" / task.name
         if not resume and (out_dir / "checkpoint.pt").exists():
             raise UsageError(f"{out_dir / 'checkpoint.pt'} exists; pass --resume to continue it or choose another --out")
+        frames_before = 0
         if resume:
             from agile_core.errors import ConfigError
             from agile_learning.ppo import load_checkpoint
 
             if not (out_dir / "checkpoint.pt").is_file():
                 raise ConfigError(f"{out_dir / 'checkpoint.pt'}: no checkpoint to resume from; run without --resume first")
-            load_checkpoint(out_dir / "checkpoint.pt", task.name)  # a corrupt file fails here, before any output
+            # A corrupt file fails here, before any output.
+            frames_before = int(load_checkpoint(out_dir / "checkpoint.pt", task.name)["frames"])
+        total = planned_frames(cfg, frames_before)
+        nothing_to_do = total <= frames_before
+        if nothing_to_do and not json_out:
+            typer.echo(f"{task.name}: the checkpoint already has {frames_before:,} frames (>= --frames {cfg.frames:,}); "
+                       "nothing to train, policy and nominal path rewritten from it")
 
-        progress = Progress(
-            TextColumn(f"[bold]{task.name}"),
-            BarColumn(),
-            TextColumn("{task.completed:,}/{task.total:,} frames"),
-            TextColumn("reward {task.fields[reward]:7.2f}"),
-            TextColumn("success {task.fields[success]:5.1%}"),
-            TextColumn("eval {task.fields[eval]}"),
-            TimeElapsedColumn(),
-            disable=json_out,
-            transient=False,
-        )
-        with progress:
-            bar = progress.add_task("learn", total=cfg.frames, reward=0.0, success=0.0, eval="-")
-
-            def on_batch(row: dict) -> None:
-                ev = f"{row['eval_success']:.0%}/{row['eval_collision']:.0%}" if "eval_success" in row else None
-                fields = dict(reward=row["reward"], success=row["success_rate"])
-                if ev:
-                    fields["eval"] = ev
-                progress.update(bar, completed=row["frames"], **fields)
-
-            result = train(task, cfg, out_dir, seed=seed, resume=resume, eval_every=eval_every, on_batch=on_batch,
-                           stop_at=None if stop_at is None else (stop_at, 1.0 - stop_at),
-                           collector_workers=collector_workers, ray_address=ray_address)
+        with _progress(task.name, frames_before, total, enabled=not json_out and not nothing_to_do) as on_batch:
+            try:
+                result = train(task, cfg, out_dir, seed=seed, resume=resume, eval_every=eval_every, on_batch=on_batch,
+                               stop_at=None if stop_at is None else (stop_at, 1.0 - stop_at),
+                               collector_workers=collector_workers, ray_address=ray_address)
+            except TrainingInterrupted as exc:
+                typer.echo(f"{task.name}: {exc}", err=True)
+                raise typer.Exit(130) from None
         reached = first_reaching(result.history)
+        trained = result.frames - frames_before
         summary = {
             "task": task.name,
             "frames": result.frames,
+            "frames_trained": trained,
             "seed": seed,
             "wall_s": round(result.wall_s, 1),
             "out": str(out_dir),
@@ -158,11 +203,15 @@ def register(app: typer.Typer) -> None:
             summary["installed"] = str(task.data_dir)
         if json_out:
             echo_json(summary)
-        else:
+        elif trained > 0:
             typer.echo(
-                f"{task.name}: {result.frames:,} frames in {result.wall_s:.1f} s; policy {out_dir / POLICY}"
+                f"{task.name}: trained {trained:,} frames in {result.run_wall_s:.1f} s"
+                + (f" ({result.frames:,} frames, {result.wall_s:.1f} s in total)" if frames_before else "")
+                + f"; policy {out_dir / POLICY}"
                 + (f"; installed into {task.data_dir}" if install else "")
             )
+        elif install:
+            typer.echo(f"{task.name}: installed {out_dir / POLICY} into {task.data_dir}")
 
     @app.command("check-policy")
     def check_policy(

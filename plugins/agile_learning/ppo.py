@@ -1,4 +1,4 @@
-"""PPO with TorchRL: Collector + GAE + ClipPPOLoss, tanh-normal actor and value MLP.
+"""PPO with TorchRL: a lean rollout + GAE + ClipPPOLoss, Gaussian actor and value MLP.
 
 :func:`train` is what ``agile learn`` runs. It writes into ``out_dir``:
 ``checkpoint.pt`` (atomically, after every batch: networks, optimizer, frame
@@ -16,15 +16,13 @@ from typing import Callable
 
 import torch
 from tensordict.nn import TensorDictModule
-from torchrl.collectors import Collector
-from torchrl.envs.utils import ExplorationType
-from torchrl.modules import ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 from torchrl.record.loggers.csv import CSVLogger
 
-from agile_core.errors import ConfigError
-from agile_learning.env import AssemblyEnv
+from agile_core.errors import AgileError, ConfigError
+from agile_learning.collect import LeanCollector
 from agile_learning.policy import (
     GaussianPolicyNet,
     _reason,
@@ -41,27 +39,80 @@ POLICY = "policy.pt"
 NOMINAL = "nominal.npz"
 
 
+class TrainingInterrupted(AgileError):
+    """SIGINT (Ctrl-C) during training; the checkpoint of the last finished batch is on disk."""
+
+    def __init__(self, message: str, frames: int):
+        super().__init__(message)
+        self.frames = frames
+
+
+def planned_frames(cfg: PPOSettings, frames_done: int = 0) -> int:
+    """Frames a run of ``cfg`` ends with: ``cfg.frames`` rounded up to whole steps of all envs.
+
+    Batches hold ``frames_per_batch // n_envs`` steps of every env; the last
+    one is shortened so the run stops at the first multiple of ``n_envs``
+    at or above ``cfg.frames`` (and at ``frames_done`` if that is already
+    past it).
+    """
+    if cfg.frames <= frames_done:
+        return frames_done
+    return frames_done + -(-(cfg.frames - frames_done) // cfg.n_envs) * cfg.n_envs
+
+
 @dataclass
 class TrainResult:
     frames: int
-    wall_s: float
+    wall_s: float  # all runs of this checkpoint
+    run_wall_s: float = 0.0  # this call only
     history: list[dict] = field(default_factory=list)  # one row per batch
     out_dir: Path | None = None
     nominal_error: str | None = None  # why no nominal path was written (policy not good enough yet)
 
 
 def build_modules(obs_dim: int, act_dim: int, cfg: PPOSettings):
-    """(policy net, TorchRL actor, TorchRL critic) sharing the policy net's parameters."""
+    """(policy net, TorchRL actor, TorchRL critic); the actor wraps the policy net's parameters.
+
+    The actor is an :class:`IndependentNormal` over the action, clipped by
+    the env (:class:`GaussianPolicyNet`, ``squash="clip"``): its log-prob and
+    entropy are closed-form, where the tanh-normal needed a Monte-Carlo
+    entropy and an ``atanh`` per evaluation.
+    """
     net = GaussianPolicyNet(obs_dim, act_dim, cfg.hidden, cfg.init_std)
     actor = ProbabilisticActor(
         TensorDictModule(net, in_keys=["observation"], out_keys=["loc", "scale"]),
         in_keys=["loc", "scale"],
-        distribution_class=TanhNormal,
-        distribution_kwargs={"low": -1.0, "high": 1.0},
+        distribution_class=IndependentNormal,
+        distribution_kwargs={"tanh_loc": False},
         return_log_prob=True,
+        log_prob_key="sample_log_prob",
     )
     critic = ValueOperator(mlp(obs_dim, cfg.hidden, 1), in_keys=["observation"])
     return net, actor, critic
+
+
+# Exploration that has stalled: after STALL_FRAMES without a single success the
+# policy has usually settled on standing still inside the dead band (every
+# probing move is blocked, -10 each), and a small scale never leaves the band
+# again. Its scale is then held at >= STALL_STD until a batch succeeds in
+# RELEASE_SUCCESS of its episodes (the connector's latch needs a sideways move
+# of ~1 mm before the plug can rise at all).
+STALL_FRAMES = 500_000
+STALL_STD = 0.3
+RELEASE_SUCCESS = 0.1
+_NO_FLOOR = 1e-4
+
+
+def _explore(net: GaussianPolicyNet, row: dict, frames_done: int) -> None:
+    """Raise or release the exploration floor ``net.std_min`` after a batch (the state lives in the net)."""
+    if bool(net.explored):
+        return
+    floor_on = float(net.std_min) > _NO_FLOOR
+    if row["success_rate"] >= (RELEASE_SUCCESS if floor_on else 1e-9):
+        net.std_min.fill_(_NO_FLOOR)
+        net.explored.fill_(True)
+    elif frames_done >= STALL_FRAMES and not floor_on:
+        net.std_min.fill_(STALL_STD)
 
 
 def _checkpoint(task: str, frames: int, net, critic, optim, cfg: PPOSettings, seed: int, wall_s: float) -> dict:
@@ -111,20 +162,26 @@ def train(
     collector_workers: int = 0,
     ray_address: str | None = None,
 ) -> TrainResult:
-    """Train ``task`` with PPO for ``cfg.frames`` frames in total (counting resumed ones).
+    """Train ``task`` with PPO up to ``planned_frames(cfg)`` frames in total (counting resumed ones).
 
     ``on_batch(row)`` is called after every batch with the logged numbers
     (frames, reward, success_rate, ...), e.g. to drive a progress bar.
     ``stop_at=(success, collision)`` ends training at the first deterministic
-    evaluation that meets both (used by the benchmarks).
+    evaluation that meets both (used by the benchmarks). ``collector_workers``
+    > 0 steps the envs in TorchRL ``RayCollector`` workers instead of the
+    lean in-process rollout (:mod:`agile_learning.scale`). A KeyboardInterrupt
+    (SIGINT) raises :class:`TrainingInterrupted` after making sure the
+    checkpoint of the last finished batch is on disk. A plain function of
+    picklable arguments, so it can run in a worker process.
     """
     out_dir = Path(out_dir)
     ckpt_path = out_dir / CHECKPOINT
     torch.manual_seed(seed)
     # Small MLPs: one thread is faster than two fighting over the env's core.
     torch.set_num_threads(1)
-    env = AssemblyEnv(task, cfg.n_envs, seed)
-    net, actor, critic = build_modules(env.core.obs_dim, env.core.action_dim, cfg)
+    steps = max(1, cfg.frames_per_batch // cfg.n_envs)  # per env and batch
+    collector = LeanCollector(task, cfg.n_envs, steps, seed)
+    net, actor, critic = build_modules(collector.obs_dim, collector.act_dim, cfg)
     loss = ClipPPOLoss(
         actor,
         critic,
@@ -132,9 +189,12 @@ def train(
         entropy_bonus=cfg.entropy_coeff > 0,
         entropy_coeff=cfg.entropy_coeff,
         critic_coeff=cfg.critic_coeff,
-        loss_critic_type="smooth_l1",
+        # Squared error: the +1000 goal reward (x reward_scale) is a large target that
+        # smooth-L1's capped gradient learns slowly.
+        loss_critic_type="l2",
         normalize_advantage=True,
     )
+    loss.set_keys(sample_log_prob="sample_log_prob")
     gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, average_gae=False)
     optim = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
 
@@ -154,80 +214,105 @@ def train(
             ) from None
         torch.set_rng_state(ck["torch_rng"])
         frames_done, wall_before = int(ck["frames"]), float(ck["wall_s"])
-        env.set_seed(seed + frames_done)
+        collector.reseed(seed + frames_done)
 
     result = TrainResult(frames=frames_done, wall_s=wall_before, out_dir=out_dir)
-    remaining = cfg.frames - frames_done
-    logger = CSVLogger(exp_name="logs", log_dir=str(out_dir))
-    if remaining > 0:
-        fpb = min(cfg.frames_per_batch, max(cfg.n_envs, remaining))
-        fpb = max(cfg.n_envs, fpb - fpb % cfg.n_envs)
-        if collector_workers:  # TorchRL's RayCollector steps the envs remotely; the learner stays here
-            from agile_learning.scale import ray_collector
+    end = planned_frames(cfg, frames_done)
+    t0 = time.perf_counter()
+    saved = {"frames": frames_done, "wall_s": wall_before}
 
-            collector = ray_collector(task, cfg, actor, seed=seed, frames_per_batch=fpb, total_frames=remaining,
-                                      workers=collector_workers, exploration_type=ExplorationType.RANDOM,
-                                      ray_address=ray_address)
-        else:
-            collector = Collector(
-                env,
-                actor,
-                frames_per_batch=fpb,
-                total_frames=remaining,
-                exploration_type=ExplorationType.RANDOM,
-                auto_register_policy_transforms=False,
-            )
-        t0 = time.perf_counter()
-        batch_i = 0
-        for data in collector:
-            nxt = data.get("next")
-            done = nxt.get("done")
-            n_done = int(done.sum())
-            row = {
-                "frames": frames_done + data.numel(),
-                "reward": float(nxt.get("reward").mean()),
-                "episodes": n_done,
-                "success_rate": float(nxt.get("success").sum()) / max(n_done, 1),
-                "blocked_rate": float(nxt.get("blocked").float().mean()),
-            }
-            nxt.set("reward", nxt.get("reward") * cfg.reward_scale)
-            with torch.no_grad():
-                gae(data)
-            flat = data.reshape(-1)
-            n = flat.numel()
-            mb = min(cfg.minibatch_size, n)
-            for _ in range(cfg.epochs):
-                perm = torch.randperm(n)
-                for start in range(0, n - mb + 1, mb):
-                    out = loss(flat[perm[start : start + mb]])
-                    total = out["loss_objective"] + out["loss_critic"] + out.get("loss_entropy", torch.zeros(()))
-                    optim.zero_grad()
-                    total.backward()
-                    torch.nn.utils.clip_grad_norm_(loss.parameters(), cfg.max_grad_norm)
-                    optim.step()
-            collector.update_policy_weights_()
-            frames_done += data.numel()
-            batch_i += 1
-            wall = wall_before + time.perf_counter() - t0
-            row.update(wall_s=wall, std=float(data.get("scale").mean()))
-            if eval_every and (batch_i % eval_every == 0 or frames_done >= cfg.frames):
-                ev = policy_stats(task, net, eval_episodes, seed=10_000 + batch_i)
-                row.update(eval_success=ev["success_rate"], eval_collision=ev["collision_rate"],
-                           eval_steps=ev["mean_steps"])
-            for k, v in row.items():
-                if k != "frames":
-                    logger.log_scalar(k, v, step=row["frames"])
-            atomic_torch_save(_checkpoint(task.name, frames_done, net, critic, optim, cfg, seed, wall), ckpt_path)
+    def save(frames: int, wall: float) -> None:
+        atomic_torch_save(_checkpoint(task.name, frames, net, critic, optim, cfg, seed, wall), ckpt_path)
+        save_policy(out_dir / POLICY, task.name, net, frames)
+        saved.update(frames=frames, wall_s=wall)
+
+    try:
+        for stale in out_dir.glob(".*.tmp"):  # left by a run killed while saving
+            stale.unlink(missing_ok=True)
+        if end > frames_done:
+            logger = CSVLogger(exp_name="logs", log_dir=str(out_dir))
+            if not ckpt_path.is_file():
+                save(frames_done, wall_before)  # an interrupted first batch still leaves a loadable checkpoint
+            params = list(loss.parameters())
+            keys = ["observation", "action", "sample_log_prob", "advantage", "value_target"]
+            batch_i = 0
+            remote = None
+            if collector_workers:  # TorchRL's RayCollector steps the envs remotely; the learner stays here
+                from torchrl.envs.utils import ExplorationType
+
+                from agile_learning.scale import ray_collector
+
+                remote = ray_collector(task, cfg, actor, seed=seed + frames_done, frames_per_batch=cfg.frames_per_batch,
+                                       total_frames=end - frames_done, workers=collector_workers,
+                                       exploration_type=ExplorationType.RANDOM, ray_address=ray_address)
+                remote_batches = iter(remote)
+            while frames_done < end:
+                if remote is None:
+                    data = collector.collect(net, steps=min(steps, (end - frames_done) // cfg.n_envs))
+                else:
+                    data = next(remote_batches, None)
+                    if data is None:
+                        break
+                nxt = data.get("next")
+                n_done = int(nxt.get("done").sum())
+                row = {
+                    "frames": frames_done + data.numel(),
+                    "reward": float(nxt.get("reward").mean()),
+                    "episodes": n_done,
+                    "success_rate": float(nxt.get("success").sum()) / max(n_done, 1),
+                    "blocked_rate": float(nxt.get("blocked").float().mean()),
+                    "std": float(data.get("scale").mean()),
+                }
+                nxt.set("reward", nxt.get("reward") * cfg.reward_scale)
+                with torch.no_grad():
+                    gae(data)
+                flat = data.select(*keys).reshape(-1)
+                n = flat.numel()
+                mb = min(cfg.minibatch_size, n)
+                for _ in range(cfg.epochs):
+                    perm = torch.randperm(n)
+                    for start in range(0, n - mb + 1, mb):
+                        out = loss(flat[perm[start : start + mb]])
+                        total = out["loss_objective"] + out["loss_critic"]
+                        if "loss_entropy" in out.keys():
+                            total = total + out["loss_entropy"]
+                        optim.zero_grad()
+                        total.backward()
+                        torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
+                        optim.step()
+                if remote is not None:
+                    remote.update_policy_weights_()
+                frames_done += data.numel()
+                batch_i += 1
+                _explore(net, row, frames_done)
+                wall = wall_before + time.perf_counter() - t0
+                row["wall_s"] = wall
+                if eval_every and (batch_i % eval_every == 0 or frames_done >= end):
+                    ev = policy_stats(task, net, eval_episodes, seed=10_000 + batch_i)
+                    row.update(eval_success=ev["success_rate"], eval_collision=ev["collision_rate"],
+                               eval_steps=ev["mean_steps"])
+                # Checkpoint first, then the CSV rows: a kill in between loses a log row, never
+                # logs frames the checkpoint does not have (which --resume would log again).
+                save(frames_done, wall)
+                for k, v in row.items():
+                    if k != "frames":
+                        logger.log_scalar(k, v, step=row["frames"])
+                result.history.append(row)
+                if on_batch:
+                    on_batch(row)
+                if stop_at and row.get("eval_success", 0.0) >= stop_at[0] and row.get("eval_collision", 1.0) <= stop_at[1]:
+                    break
+            if remote is not None:
+                remote.shutdown()
+            result.run_wall_s = time.perf_counter() - t0
+            result.wall_s = wall_before + result.run_wall_s
+        elif not (out_dir / POLICY).is_file():
             save_policy(out_dir / POLICY, task.name, net, frames_done)
-            result.history.append(row)
-            if on_batch:
-                on_batch(row)
-            if stop_at and row.get("eval_success", 0.0) >= stop_at[0] and row.get("eval_collision", 1.0) <= stop_at[1]:
-                break
-        collector.shutdown()
-        result.wall_s = wall_before + time.perf_counter() - t0
-    elif not (out_dir / POLICY).is_file():
-        save_policy(out_dir / POLICY, task.name, net, frames_done)
+    except KeyboardInterrupt:
+        raise TrainingInterrupted(
+            f"interrupted; checkpoint {ckpt_path} has {saved['frames']:,} frames; continue with --resume",
+            saved["frames"],
+        ) from None
     result.frames = frames_done
     if write_nominal:
         try:

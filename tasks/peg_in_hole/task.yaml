@@ -19,11 +19,11 @@ env:
   goal_tolerance_mm: 2.0
   distance_unit_mm: 10.0
 ppo:
-  frames: 2500000
+  frames: 2000000
   n_envs: 256
-  frames_per_batch: 16384
-  minibatch_size: 2048
-  epochs: 8
+  frames_per_batch: 8192
+  minibatch_size: 4096
+  epochs: 4
   lr: 0.001
   entropy_coeff: 0.001
   init_std: 0.2
