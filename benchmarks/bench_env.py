@@ -6,7 +6,8 @@ Peer: the straightforward loop, one single-scene MjData per pose (set qpos,
 ``mj_kinematics``, ``mj_collision``, read the contacts). Both check the same
 poses (a scripted disassembly's states, in and out of the fit) and must give
 the same distances. Also reported: ``KinematicBatch.step`` and the TorchRL
-``Collector`` (env + stochastic actor) in env steps per second.
+``Collector`` and the lean rollout ``agile learn`` uses (env + stochastic
+actor) in env steps per second.
 
 Usage: .venv/bin/python benchmarks/bench_env.py [--task peg_in_hole] [--repeats 5]
 """
@@ -117,6 +118,17 @@ def main() -> None:
 
     fps = {n: collector_fps(n) for n in (N, 4 * N)}
 
+    def lean_fps(n_envs: int) -> float:
+        """What ``agile learn`` collects with: the actor's net over KinematicBatch into one TensorDict."""
+        from agile_learning.collect import LeanCollector
+
+        col = LeanCollector(task, n_envs, 32, seed=0)
+        net, _, _ = build_modules(col.obs_dim, col.act_dim, task.spec.ppo)
+        t, _ = timed(lambda: col.collect(net), args.repeats)
+        return 32 * n_envs / t
+
+    lean = lean_fps(N)
+
     ours, peer = k / t_ours, k / t_peer
     print(f"task {task.name}: {k} poses ({inside:.0%} inside the part)")
     print(f"batched collision check : {ours:12,.0f} poses/s")
@@ -124,6 +136,7 @@ def main() -> None:
     print(f"KinematicBatch.step     : {len(acts) * N / t_env:12,.0f} env steps/s (scripted actions)")
     for n, f in fps.items():
         print(f"Collector, {n:4d} envs   : {f:12,.0f} env steps/s (env + untrained stochastic actor)")
+    print(f"LeanCollector, {N} envs : {lean:12,.0f} env steps/s (env + untrained stochastic actor)")
     print(json.dumps({
         "bench": "env_collision",
         "ours": round(ours),
@@ -133,7 +146,7 @@ def main() -> None:
         "better": "higher",
         "notes": (f"{task.name}, {N} copies per MjModel vs one mj_kinematics+mj_collision per pose; "
                   f"env step {len(acts) * N / t_env:,.0f}/s, collector {fps[N]:,.0f} frames/s ({N} envs), "
-                  f"{fps[4 * N]:,.0f} ({4 * N} envs); "
+                  f"{fps[4 * N]:,.0f} ({4 * N} envs), lean rollout {lean:,.0f} ({N} envs); "
                   "2 shared cores, medians of repeats"),
     }))
 
