@@ -75,10 +75,10 @@ def test_derived_values_are_printed_and_written(imported):
     assert g["kind"] == "mesh" and g["source"]["units"] == "mm" and g["source"]["axis_cad"] == [0.0, 0.0, 1.0]
     # The 48-gon pin in the 48-gon hole: 0.2 mm across flats.
     assert g["clearance_mm"] == pytest.approx(CLEARANCE_MM, abs=0.005)
-    assert g["assembled_depth_mm"] == pytest.approx(DEPTH_MM) and g["insert_length_mm"] == pytest.approx(40.0)
+    assert g["assembled_depth_mm"] == pytest.approx(DEPTH_MM - 0.05, abs=1e-3) and g["insert_length_mm"] == pytest.approx(40.0)
     assert spec["goal_cloud"]["center_mm"][2] > 0 and spec["env"]["max_step_mm"] <= 3.0
     assert task.kind == "mesh" and len(task.geoms()) == len(g["part_hulls"]) + len(g["insert_hulls"])
-    np.testing.assert_allclose(task.T_part_assembled[:3, 3], [0.0, 0.0, -DEPTH_MM * 1e-3])
+    np.testing.assert_allclose(task.T_part_assembled[:3, 3], [0.0, 0.0, -(DEPTH_MM - 0.05) * 1e-3], atol=1e-6)
 
 
 def _collider(task):
@@ -201,7 +201,7 @@ def test_separate_frames_with_assembled_pose_and_metres(tmp_path):
     folder = new_task("metres", part, peg, tasks_dir=tmp_path / "tasks", assembled_pose="0,0,-0.02",
                       decomposition=FAST, say=lambda s: None)
     g = yaml.safe_load((folder / "task.yaml").read_text())["geometry"]
-    assert g["source"]["units"] == "m" and g["assembled_depth_mm"] == pytest.approx(DEPTH_MM)
+    assert g["source"]["units"] == "m" and g["assembled_depth_mm"] == pytest.approx(DEPTH_MM - 0.05, abs=1e-3)
 
 
 # -- bad input: one line naming the file and the check, exit 1, no task folder ---------------------------

@@ -44,6 +44,7 @@ class ImportRecord(_Strict):
     axis_derived: bool
     assembled_pose: list[float] | None = Field(default=None, description="--assembled-pose as given (file units, degrees)")
     clearance_measured_mm: float | None = Field(default=None, description="diametral clearance measured between the meshes")
+    seat_gap_mm: float = Field(default=0.0, description="the assembled pose sits this far above the CAD placement along the axis")
     step_tolerance_mm: float = Field(description="STEP tessellation tolerance (linear deflection)")
     decomposition: Decomposition
     hull_tolerance_mm: float = Field(description="how far a part hull may reach into the insert's channel (mean depth)")

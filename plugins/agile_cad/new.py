@@ -199,6 +199,11 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
     elif measured_mm is not None:
         say(f"clearance: {clearance_mm:g} mm (given; {measured_mm:.4g} mm measured between the meshes)")
     clearance_mm = float(f"{clearance_mm:.4g}")
+    # A seated insert touches the bottom of a blind hole; hull pieces round that corner, so the task's
+    # assembled pose sits a hair above the CAD placement (a quarter of the clearance, at most 0.05 mm).
+    seat_gap_m = min(0.25 * clearance_mm, 0.05) * 1e-3
+    cad_depth_mm = depth_mm
+    depth_mm -= seat_gap_m * 1e3
 
     # 6. Convex pieces, cached beside the task folders.
     cache = tasks_dir / CACHE_DIR
@@ -213,13 +218,13 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
             cache, cache_key(insert_of.vertices, insert_of.faces, settings=settings),
             lambda: coacd_pieces(insert_of.vertices, insert_of.faces, dec))
     top_m = float(np.max(part_pf.vertices[:, 2])) + 1e-3
-    tip_m = frames.tip_z_m
+    tip_m = frames.tip_z_m + seat_gap_m
 
     def make_part():
         raw = coacd_pieces(part_pf.vertices, part_pf.faces, dec)
         ch = channel([(v + [0.0, 0.0, tip_m], f) for v, f in insert_hulls], tip_m, top_m)
         refined, _, _ = refine(part_pf.vertices, part_pf.faces, raw, ch, hull_tol_m, dec.refine_depth,
-                               (tip_m + 1e-5,))
+                               (frames.tip_z_m + 1e-5,))
         return merge(refined, ch, hull_tol_m)
 
     key = cache_key(part_pf.vertices, part_pf.faces, *[v for v, _ in insert_hulls],
@@ -248,10 +253,10 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
 
     # 8. Environment defaults.
     part_top_mm = float(np.max(part_pf.vertices[:, 2])) * 1e3
-    goal = derive.goal_cloud_mm(depth_mm, part_top_mm)
+    goal = derive.goal_cloud_mm(cad_depth_mm, part_top_mm)
     part_radius_mm = float(np.max(np.linalg.norm(part_pf.vertices[:, :2], axis=1))) * 1e3
-    env = derive.env_settings(clearance_mm, depth_mm, goal, frames.insert_length_m * 1e3, part_radius_mm,
-                              pen_path * 1e3)
+    env = derive.env_settings(clearance_mm, cad_depth_mm, goal, frames.insert_length_m * 1e3, part_radius_mm,
+                              max(pen_path, pen_assembled) * 1e3)
     say(f"goal cloud: centre {goal['center_mm']} mm, half extent {goal['half_extent_mm']} mm (derived: above the part)")
     say(f"env: max step {env['max_step_mm']} mm, goal tolerance {env['goal_tolerance_mm']} mm, collision tolerance "
         f"{env['collision_tolerance_mm']} mm, {env['max_steps']} steps (derived from the clearance and depth)")
@@ -281,6 +286,7 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
             axis_cad=[float(f"{a:.6g}") for a in axis_cad], axis_derived=axis_given is None,
             assembled_pose=None if pose6 is None else [float(a) for a in pose6],
             clearance_measured_mm=None if measured_mm is None else float(f"{measured_mm:.4g}"),
+            seat_gap_mm=float(f"{seat_gap_m * 1e3:.4g}"),
             step_tolerance_mm=step_tol_mm, decomposition=dec, hull_tolerance_mm=float(f"{hull_tol_m * 1e3:.3g}"),
             hull_penetration_mm=float(f"{pen_path * 1e3:.3g}"),
             hull_penetration_assembled_mm=float(f"{pen_assembled * 1e3:.3g}"),
