@@ -160,7 +160,7 @@ def test_rerun_uses_the_cache(imported):
     lines = []
     new_task("pinhole", d / "block.stl", d / "pin.obj", tasks_dir=d / "tasks", decomposition=FAST, force=True,
              say=lines.append)
-    assert any("cached" in line for line in lines), lines
+    assert any("from the cache" in line for line in lines), lines
 
 
 @pytest.mark.slow

@@ -101,9 +101,26 @@ def _vertices(m) -> np.ndarray:
     return np.asarray(m.to_mesh().vert_properties, dtype=float)[:, :3]
 
 
-def coacd_pieces(vertices: np.ndarray, faces: np.ndarray, s: Decomposition) -> list[tuple[np.ndarray, np.ndarray]]:
-    """coacd's convex hulls of a closed mesh (metres)."""
+def simplified(vertices: np.ndarray, faces: np.ndarray, tol_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh with vertices removed where its surface moves by less than ``tol_m`` (manifold), else as given."""
+    m = _manifold(vertices, faces)
+    if m.status().name != "NoError":
+        return vertices, faces
+    out = m.simplify(float(tol_m)).to_mesh()
+    v, f = np.asarray(out.vert_properties, dtype=float)[:, :3], np.asarray(out.tri_verts, dtype=np.int64)
+    return (v, f) if len(f) >= 4 else (vertices, faces)
+
+
+def coacd_pieces(vertices: np.ndarray, faces: np.ndarray, s: Decomposition,
+                 simplify_m: float = 0.0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """coacd's convex hulls of a closed mesh (metres), cut from a copy simplified by ``simplify_m`` (faster).
+
+    The pieces only seed the refinement, which measures against the full mesh.
+    """
     import coacd
+
+    if simplify_m > 0:
+        vertices, faces = simplified(vertices, faces, simplify_m)
 
     coacd.set_log_level("error")
     parts = coacd.run_coacd(

@@ -19,19 +19,35 @@ N_RAYS = 72  # directions in which the clearance is measured, per slice
 SLICE_FRACTIONS = (0.15, 0.35, 0.5, 0.65, 0.85)  # heights of the clearance slices, tip (0) to mouth (1)
 
 
-def penetration_m(part, insert) -> float:
-    """Depth (m) of the overlap of two closed meshes: 2 × volume / area of their intersection, 0 if none.
+def _manifold(mesh):
+    import manifold3d
 
-    A thin overlap of thickness t over an area S has volume t·S and surface 2S,
-    so this is t for the overlaps a misplaced insert makes.
-    """
-    try:
-        inter = part.intersection(insert, engine="manifold")
-    except Exception:  # noqa: BLE001 - manifold returns nothing for disjoint inputs on some versions
-        return 0.0
-    if inter is None or len(inter.faces) == 0 or not inter.volume > 0:
-        return 0.0
-    return float(2.0 * inter.volume / inter.area)
+    return manifold3d.Manifold(manifold3d.Mesh(vert_properties=np.asarray(mesh.vertices, dtype=np.float32),
+                                               tri_verts=np.asarray(mesh.faces, dtype=np.uint32)))
+
+
+class Overlap:
+    """Depth of the overlap of a part and an insert moved by an offset (both closed meshes, converted once)."""
+
+    def __init__(self, part, insert, simplify_m: float = 0.0):
+        self.part, self.insert = _manifold(part), _manifold(insert)
+        if simplify_m > 0:  # fewer facets, surfaces moved by less than simplify_m: faster booleans
+            self.part, self.insert = self.part.simplify(simplify_m), self.insert.simplify(simplify_m)
+
+    def depth_m(self, offset_m=(0.0, 0.0, 0.0)) -> float:
+        """2 × volume / area of the intersection (m), 0 if none.
+
+        A thin overlap of thickness t over an area S has volume t·S and surface
+        2S, so this is t for the overlaps a misplaced insert makes.
+        """
+        inter = self.part ^ self.insert.translate([float(v) for v in offset_m])
+        vol = inter.volume()
+        return 0.0 if not vol > 0 else float(2.0 * vol / inter.surface_area())
+
+
+def penetration_m(part, insert) -> float:
+    """Depth (m) of the overlap of two closed meshes (see :class:`Overlap`)."""
+    return Overlap(part, insert).depth_m()
 
 
 def candidate_directions(insert) -> np.ndarray:
@@ -48,17 +64,17 @@ def candidate_directions(insert) -> np.ndarray:
     return np.array(out)
 
 
-def sweep_blocked_at(part, insert, direction, allow_m: float, n_steps: int = N_SWEEP_STEPS) -> float | None:
+def sweep_blocked_at(part, insert, direction, allow_m: float, n_steps: int = N_SWEEP_STEPS,
+                     overlap: Overlap | None = None) -> float | None:
     """Travel (m) at which moving the insert along ``direction`` penetrates the part by more than ``allow_m``.
 
     None when it leaves the part's bounding box first (the direction is free).
     """
     d = np.asarray(direction, dtype=float)
     travel = float(np.max(part.vertices @ d) - np.min(insert.vertices @ d)) + 1e-3
+    overlap = overlap or Overlap(part, insert, simplify_m=allow_m / 4)
     for s in np.linspace(0.0, travel, n_steps + 1)[1:]:
-        moved = insert.copy()
-        moved.apply_translation(d * s)
-        if penetration_m(part, moved) > allow_m:
+        if overlap.depth_m(d * s) > allow_m:
             return float(s)
     return None
 
@@ -69,7 +85,8 @@ def free_direction(part, insert, allow_m: float) -> tuple[np.ndarray | None, lis
     Of several free directions (a through hole), the one the insert sticks out
     toward (its centroid relative to the part's) wins.
     """
-    tried = [(d, sweep_blocked_at(part, insert, d, allow_m)) for d in candidate_directions(insert)]
+    overlap = Overlap(part, insert, simplify_m=allow_m / 4)
+    tried = [(d, sweep_blocked_at(part, insert, d, allow_m, overlap=overlap)) for d in candidate_directions(insert)]
     free = [d for d, s in tried if s is None]
     if not free:
         return None, tried

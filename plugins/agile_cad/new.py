@@ -11,6 +11,8 @@ that fails leaves no task folder behind.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 import shutil
 import tempfile
@@ -22,8 +24,8 @@ import numpy as np
 import yaml
 
 from agile_cad import derive, fit, units as units_mod
-from agile_cad.decompose import (Decomposition, Hulls, cache_key, channel, coacd_pieces, max_penetration_m, merge,
-                                 refine)
+from agile_cad.decompose import (Decomposition, Hulls, _hull, cache_key, channel, coacd_pieces, max_penetration_m,
+                                 merge, refine, simplified)
 from agile_cad.kind import ImportRecord, Kind, MeshGeometry
 from agile_cad.meshes import STEP_SUFFIXES, MeshError, need_cad_extra, read_mesh
 from agile_core.errors import ConfigError
@@ -32,6 +34,8 @@ from agile_core.task_file import load_task_spec
 
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
 CACHE_DIR = ".cache/coacd"  # under the tasks folder, beside the task folders
+IMPORT_CACHE_DIR = ".cache/import"  # the whole analysis, keyed by the files' bytes and the options
+ANALYSIS_VERSION = 1  # bump when the analysis changes what it derives
 CONVEX_VOLUME_RATIO = 0.995  # an insert whose volume is this close to its hull's is one convex piece
 DEFAULT_ALLOW_MM = 0.05  # penetration tolerated before the clearance is known
 PEG_TASK = PROJECT_ROOT / "tasks" / "peg_in_hole" / "task.yaml"
@@ -78,6 +82,13 @@ def _ppo_budget() -> dict:
         return dict(PPO_FALLBACK)
 
 
+def _hull_of(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    h = _hull(v)
+    if h is None:
+        raise MeshError("the insert's convex hull has no volume")
+    return h
+
+
 def _decomposed(cache: Path, key: str, make: Callable[[], list]) -> tuple[list, bool]:
     """Hull pieces from the cache file ``key`` or made (and cached); (pieces, was cached)."""
     f = cache / f"{key}.npz"
@@ -92,37 +103,9 @@ def _decomposed(cache: Path, key: str, make: Callable[[], list]) -> tuple[list, 
     return pieces, False
 
 
-def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path | None = None, units: str = "auto",
-             assembled_pose: str | None = None, axis: str | None = None, clearance_mm: float | None = None,
-             force: bool = False, decomposition: Decomposition | None = None,
-             say: Callable[[str], None] = print) -> Path:
-    """Create the task folder ``tasks_dir/name`` from two CAD files; returns its path. Raises ConfigError."""
-    need_cad_extra()
-    import trimesh
-
-    t0 = time.perf_counter()
-    tasks_dir = Path(tasks_dir) if tasks_dir is not None else PROJECT_ROOT / "tasks"
-    part_file, insert_file = Path(part_file), Path(insert_file)
-    if not NAME_RE.match(name):
-        raise ConfigError(f"task name '{name}': use letters, digits, '_' and '-', starting with a letter")
-    target = tasks_dir / name
-    if target.exists() and not force:
-        raise ConfigError(f"{target}: task '{name}' exists; pass --force to replace it")
-    if units not in ("auto", "mm", "m"):
-        raise ConfigError(f"--units {units}: valid: auto, mm, m")
-    try:
-        pose6 = parse_pose(assembled_pose)
-    except ValueError:
-        raise ConfigError(f"--assembled-pose {assembled_pose}: expected x,y,z or x,y,z,rx,ry,rz "
-                          f"(file units, degrees)") from None
-    try:
-        axis_given = fit.direction_from_text(axis) if axis is not None else None
-    except ValueError:
-        raise ConfigError(f"--axis {axis}: expected +x, -y, z … or three numbers ax,ay,az") from None
-    if clearance_mm is not None and not clearance_mm > 0:
-        raise ConfigError(f"--clearance-mm {clearance_mm:g}: must be > 0")
-    dec = decomposition or Decomposition()
-
+def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, axis: str | None,
+             clearance_mm: float | None, dec: Decomposition, tasks_dir: Path, say: Callable[[str], None]) -> dict:
+    """Steps 1-8 of the module docstring: everything the task folder is written from (arrays and values)."""
     # 1. Read and repair (STEP tessellated finer than the fit: a tenth of the clearance).
     step_tol_mm = (clearance_mm / 10.0) if clearance_mm else 0.01
     meshes = {}
@@ -211,7 +194,9 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
     hull_tol_m = max(0.05 * clearance_mm * 1e-3, 2e-6)
     insert_hull = insert_of.convex_hull
     if insert_of.volume >= CONVEX_VOLUME_RATIO * insert_hull.volume:
-        insert_hulls = [(np.asarray(insert_hull.vertices, dtype=float), np.asarray(insert_hull.faces, dtype=np.int64))]
+        # One convex piece; its facets thinned where that moves the surface by less than the hull tolerance.
+        v, f = simplified(np.asarray(insert_hull.vertices, dtype=float), np.asarray(insert_hull.faces), hull_tol_m)
+        insert_hulls = [_hull_of(v)]
         insert_cached = True
     else:
         insert_hulls, insert_cached = _decomposed(
@@ -221,7 +206,7 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
     tip_m = frames.tip_z_m + seat_gap_m
 
     def make_part():
-        raw = coacd_pieces(part_pf.vertices, part_pf.faces, dec)
+        raw = coacd_pieces(part_pf.vertices, part_pf.faces, dec, simplify_m=hull_tol_m)
         ch = channel([(v + [0.0, 0.0, tip_m], f) for v, f in insert_hulls], tip_m, top_m)
         refined, _, _ = refine(part_pf.vertices, part_pf.faces, raw, ch, hull_tol_m, dec.refine_depth,
                                (frames.tip_z_m + 1e-5,))
@@ -261,6 +246,121 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
     say(f"env: max step {env['max_step_mm']} mm, goal tolerance {env['goal_tolerance_mm']} mm, collision tolerance "
         f"{env['collision_tolerance_mm']} mm, {env['max_steps']} steps (derived from the clearance and depth)")
 
+    record = ImportRecord(
+        part_file=str(part_file), insert_file=str(insert_file), units=units, units_derived=units_derived,
+        axis_cad=[float(f"{a:.6g}") for a in axis_cad], axis_derived=axis_given is None,
+        assembled_pose=None if pose6 is None else [float(a) for a in pose6],
+        clearance_measured_mm=None if measured_mm is None else float(f"{measured_mm:.4g}"),
+        seat_gap_mm=float(f"{seat_gap_m * 1e3:.4g}"),
+        step_tolerance_mm=step_tol_mm, decomposition=dec, hull_tolerance_mm=float(f"{hull_tol_m * 1e3:.3g}"),
+        hull_penetration_mm=float(f"{pen_path * 1e3:.3g}"),
+        hull_penetration_assembled_mm=float(f"{pen_assembled * 1e3:.3g}"),
+        repairs=[f"{m.path.name}: {n}" for m in meshes.values() for n in m.repairs],
+        T_cad_part=[[float(f"{x:.9g}") for x in row] for row in frames.T_cad_part],
+    )
+    return {
+        "record": record.model_dump(mode="json"),
+        "assembled_depth_mm": float(f"{depth_mm:.6g}"),
+        "insert_length_mm": float(f"{frames.insert_length_m * 1e3:.6g}"),
+        "clearance_mm": clearance_mm,
+        "goal": goal,
+        "env": env,
+        "part_mesh": (np.asarray(part_pf.vertices), np.asarray(part_pf.faces)),
+        "insert_mesh": (np.asarray(insert_of.vertices), np.asarray(insert_of.faces)),
+        "part_hulls": part_hulls,
+        "insert_hulls": insert_hulls,
+    }
+
+
+def _save_analysis(path: Path, a: dict, messages: list[str]) -> None:
+    arrays = {}
+    for what in ("part_mesh", "insert_mesh"):
+        arrays[f"{what}_v"], arrays[f"{what}_f"] = a[what]
+    for what in ("part_hulls", "insert_hulls"):
+        for i, (v, f) in enumerate(a[what]):
+            arrays[f"{what}_{i}_v"], arrays[f"{what}_{i}_f"] = v, f
+    scalars = {k: v for k, v in a.items() if k not in ("part_mesh", "insert_mesh", "part_hulls", "insert_hulls")}
+    scalars["n"] = {w: len(a[w]) for w in ("part_hulls", "insert_hulls")}
+    scalars["messages"] = messages
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, info=json.dumps(scalars), **arrays)
+    tmp.replace(path)
+
+
+def _load_analysis(path: Path) -> tuple[dict, list[str]] | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            a = json.loads(str(z["info"]))
+            for what in ("part_mesh", "insert_mesh"):
+                a[what] = (z[f"{what}_v"], z[f"{what}_f"])
+            for what in ("part_hulls", "insert_hulls"):
+                a[what] = [(z[f"{what}_{i}_v"], z[f"{what}_{i}_f"]) for i in range(a["n"][what])]
+    except Exception:  # noqa: BLE001 - a missing or broken cache entry is recomputed
+        return None
+    return a, a.pop("messages")
+
+
+def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path | None = None, units: str = "auto",
+             assembled_pose: str | None = None, axis: str | None = None, clearance_mm: float | None = None,
+             force: bool = False, decomposition: Decomposition | None = None,
+             say: Callable[[str], None] = print) -> Path:
+    """Create the task folder ``tasks_dir/name`` from two CAD files; returns its path. Raises ConfigError."""
+    need_cad_extra()
+    import trimesh
+
+    t0 = time.perf_counter()
+    tasks_dir = Path(tasks_dir) if tasks_dir is not None else PROJECT_ROOT / "tasks"
+    part_file, insert_file = Path(part_file), Path(insert_file)
+    if not NAME_RE.match(name):
+        raise ConfigError(f"task name '{name}': use letters, digits, '_' and '-', starting with a letter")
+    target = tasks_dir / name
+    if target.exists() and not force:
+        raise ConfigError(f"{target}: task '{name}' exists; pass --force to replace it")
+    if units not in ("auto", "mm", "m"):
+        raise ConfigError(f"--units {units}: valid: auto, mm, m")
+    try:
+        pose6 = parse_pose(assembled_pose)
+    except ValueError:
+        raise ConfigError(f"--assembled-pose {assembled_pose}: expected x,y,z or x,y,z,rx,ry,rz "
+                          f"(file units, degrees)") from None
+    try:
+        axis_given = fit.direction_from_text(axis) if axis is not None else None
+    except ValueError:
+        raise ConfigError(f"--axis {axis}: expected +x, -y, z … or three numbers ax,ay,az") from None
+    if clearance_mm is not None and not clearance_mm > 0:
+        raise ConfigError(f"--clearance-mm {clearance_mm:g}: must be > 0")
+    dec = decomposition or Decomposition()
+
+    # 1-8, or all of it from the cache when the same files are imported with the same options.
+    h = hashlib.sha256()
+    for f in (part_file, insert_file):
+        try:
+            h.update(f.read_bytes())
+        except OSError:
+            pass  # read_mesh names the file
+    options = {"units": units, "pose": None if pose6 is None else list(pose6), "axis": axis,
+               "clearance_mm": clearance_mm, "decomposition": dec.model_dump(), "version": ANALYSIS_VERSION,
+               "suffixes": [part_file.suffix.lower(), insert_file.suffix.lower()]}
+    h.update(json.dumps(options, sort_keys=True).encode())
+    cache_file = tasks_dir / IMPORT_CACHE_DIR / f"{h.hexdigest()[:24]}.npz"
+    cached = _load_analysis(cache_file) if cache_file.is_file() else None
+    if cached is not None:
+        a, messages = cached
+        for m in messages:
+            say(m)
+        say(f"(derived values and hulls from the cache {cache_file}: same files, same options)")
+    else:
+        messages = []
+
+        def say_and_keep(m: str) -> None:
+            messages.append(m)
+            say(m)
+
+        a = _analyse(part_file, insert_file, units, pose6, axis_given, axis, clearance_mm, dec, tasks_dir,
+                     say_and_keep)
+        _save_analysis(cache_file, a, messages)
+
     # 9. Write a temporary folder, then move it into place.
     tasks_dir.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=tasks_dir))
@@ -272,40 +372,28 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
         cad_insert = f"cad/insert{insert_file.suffix.lower()}"
         shutil.copyfile(part_file, tmp / cad_part)
         shutil.copyfile(insert_file, tmp / cad_insert)
-        part_pf.export(tmp / "meshes" / "part.stl")
-        insert_of.export(tmp / "meshes" / "insert.stl")
+        trimesh.Trimesh(*a["part_mesh"], process=False).export(tmp / "meshes" / "part.stl")
+        trimesh.Trimesh(*a["insert_mesh"], process=False).export(tmp / "meshes" / "insert.stl")
         files = {}
-        for what, pieces in (("part", part_hulls), ("insert", insert_hulls)):
+        for what, pieces in (("part", a["part_hulls"]), ("insert", a["insert_hulls"])):
             files[what] = []
             for i, (v, f) in enumerate(pieces):
                 rel = f"hulls/{what}_{i:03d}.stl"
                 trimesh.Trimesh(v, f, process=False).export(tmp / rel)
                 files[what].append(rel)
-        record = ImportRecord(
-            part_file=str(part_file), insert_file=str(insert_file), units=units, units_derived=units_derived,
-            axis_cad=[float(f"{a:.6g}") for a in axis_cad], axis_derived=axis_given is None,
-            assembled_pose=None if pose6 is None else [float(a) for a in pose6],
-            clearance_measured_mm=None if measured_mm is None else float(f"{measured_mm:.4g}"),
-            seat_gap_mm=float(f"{seat_gap_m * 1e3:.4g}"),
-            step_tolerance_mm=step_tol_mm, decomposition=dec, hull_tolerance_mm=float(f"{hull_tol_m * 1e3:.3g}"),
-            hull_penetration_mm=float(f"{pen_path * 1e3:.3g}"),
-            hull_penetration_assembled_mm=float(f"{pen_assembled * 1e3:.3g}"),
-            repairs=[f"{m.path.name}: {n}" for m in meshes.values() for n in m.repairs],
-            T_cad_part=[[float(f"{x:.9g}") for x in row] for row in frames.T_cad_part],
-        )
         geometry = MeshGeometry(
             kind="mesh", part_mesh="meshes/part.stl", insert_mesh="meshes/insert.stl",
             part_hulls=files["part"], insert_hulls=files["insert"],
-            assembled_depth_mm=float(f"{depth_mm:.6g}"), insert_length_mm=float(f"{frames.insert_length_m * 1e3:.6g}"),
-            clearance_mm=clearance_mm, source=record,
+            assembled_depth_mm=a["assembled_depth_mm"], insert_length_mm=a["insert_length_mm"],
+            clearance_mm=a["clearance_mm"], source=ImportRecord.model_validate(a["record"]),
         )
         doc = {
             "name": name,
-            "description": f"{insert_file.name} into {part_file.name}, {clearance_mm:g} mm clearance, "
-                           f"{depth_mm:.3g} mm deep (agile task new)",
+            "description": f"{insert_file.name} into {part_file.name}, {a['clearance_mm']:g} mm clearance, "
+                           f"{a['assembled_depth_mm']:.3g} mm deep (agile task new)",
             "geometry": geometry.model_dump(mode="json"),
-            "goal_cloud": goal,
-            "env": env,
+            "goal_cloud": a["goal"],
+            "env": a["env"],
             "ppo": _ppo_budget(),
         }
         header = (f"# Made by `agile task new` from {part_file.name} and {insert_file.name}; derived values are\n"
