@@ -75,7 +75,7 @@ def main() -> None:
             t = time.perf_counter()
             c = BatchCollider(t_.geoms(), 256, t_.name + "-bench")
             compile_s = time.perf_counter() - t
-            out[name] = median_time(lambda: c.min_distance_m(pos, quat), repeats=5, number=5)
+            out[name] = median_time(lambda c=c: c.min_distance_m(pos, quat), repeats=5, number=5)
             print(f"{name}: {len(t_.geoms())} geoms, compile 256 copies {compile_s:.1f} s, "
                   f"256 collision checks {out[name] * 1e3:.1f} ms")
         a, b = out.values()
