@@ -18,6 +18,7 @@ from agile_learning.scene import copy_offsets_m, scene_xml
 # Compiling the copies costs about quadratic time in their number, so one
 # model holds at most this many and larger batches are checked in chunks.
 MAX_COPIES = 256
+MAX_GEOMS = 2816  # ... and at most this many geoms (a task of CAD hulls has many per copy)
 _MODELS: dict[tuple[str, int], mujoco.MjModel] = {}
 
 
@@ -34,7 +35,7 @@ class BatchCollider:
 
     def __init__(self, geoms: list[dict], n: int, name: str = "task"):
         self.n = n
-        self.chunk = min(n, MAX_COPIES)
+        self.chunk = min(n, MAX_COPIES, max(1, MAX_GEOMS // max(1, len(geoms))))
         self.model = _model(name, geoms, self.chunk)
         self.data = mujoco.MjData(self.model)
         self.offsets_m = copy_offsets_m(self.chunk)  # (chunk, 3)

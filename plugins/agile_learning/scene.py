@@ -15,7 +15,9 @@ def _fmt(values) -> str:
 
 def _geom_xml(g: dict, suffix: str, rgba: str) -> str:
     if g["type"] == "mesh":  # the asset is declared once (mesh_assets_xml); MuJoCo collides its convex hull
-        return (f'<geom name="{g["name"]}{suffix}" type="mesh" mesh="{g["name"]}" pos="{_fmt(g.get("pos_m", (0, 0, 0)))}" '
+        # Copies stay unnamed: MuJoCo's name check grows quadratically and hull sets are large.
+        name = f'name="{g["name"]}" ' if not suffix else ""
+        return (f'<geom {name}type="mesh" mesh="{g["name"]}" pos="{_fmt(g.get("pos_m", (0, 0, 0)))}" '
                 f'quat="{_fmt(g.get("quat_wxyz", (1, 0, 0, 0)))}" rgba="{rgba}"/>')
     return (
         f'<geom name="{g["name"]}{suffix}" type="{g["type"]}" size="{_fmt(g["size_m"])}" '
