@@ -348,3 +348,35 @@ def test_learn_with_torchrl_ray_collector_workers(cli, tmp_path):
     assert r.exit_code == 0, r.output
     summary = json.loads(r.stdout)
     assert summary["frames"] == 1024 and (tmp_path / "policy.pt").is_file()
+
+
+@pytest.mark.slow
+def test_ray_collector_workers_collect_with_the_drivers_latest_weights():
+    """The learner changes its weights on the driver; the next batch from every remote collector uses them."""
+    pytest.importorskip("ray")
+    import torch
+    from torchrl.envs.utils import ExplorationType
+
+    from agile_core.registry import default_registry
+    from agile_learning.env import AssemblyEnv
+    from agile_learning.ppo import build_modules
+    from agile_learning.scale import ray_collector
+
+    task = default_registry().task("peg_in_hole")
+    cfg = task.ppo.model_validate({**task.ppo.model_dump(), "n_envs": 8})
+    env = AssemblyEnv(task, 8, 0)
+    net, actor, _ = build_modules(env.core.obs_dim, env.core.action_dim, cfg)
+    collector = ray_collector(task, cfg, actor, seed=0, frames_per_batch=32, total_frames=96, workers=2,
+                              exploration_type=ExplorationType.RANDOM)
+    try:
+        batches = iter(collector)
+        first = next(batches)
+        assert first.numel() == 32 and not torch.allclose(first.get("loc"), torch.full_like(first.get("loc"), 0.7))
+        with torch.no_grad():  # what an optimisation step does, made recognisable: loc = 0.7 everywhere
+            net.body[-1].weight.zero_()
+            net.body[-1].bias[: env.core.action_dim] = 0.7
+        collector.update_policy_weights_()
+        second = next(batches)
+        assert torch.allclose(second.get("loc"), torch.full_like(second.get("loc"), 0.7))
+    finally:
+        collector.shutdown()
