@@ -95,7 +95,7 @@ def figure(runs: Sequence, assigned: dict[str, str | None] | None = None):
                 color = np.array(COLORS[names.index(name) % len(COLORS)]) / 255
                 style = "-" if name == marked else "--"
                 ax.plot(np.arange(1, g.shape[1] + 1), g[p], style, color=color, label=name)
-            ax.set_title(f"{run.report.task} ({label}) — plane {p} (normal = PC{p + 1})", fontsize=9)
+            ax.set_title(f"{run.report.task} · plane {p} (normal PC{p + 1}) · {label.split(' (')[0]}", fontsize=9)
             ax.set_xlabel("path step τ")
             ax.set_ylabel("G_τ (risk + ambiguity)")
             ax.grid(alpha=0.3)
