@@ -40,3 +40,8 @@ class UsageError(AgileError):
 
 class PluginError(AgileError):
     """A plugin broke its contract (raised, returned the wrong type or shape); the message names the plugin."""
+
+
+class AgileWarning(UserWarning):
+    """A likely user mistake that still loads (a path variable naming no folder): a plugin's
+    ``warnings.warn(AgileWarning(...))`` while registering becomes a one-line ``warning:`` of every command."""

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Callable
 
-from agile_core.errors import UnknownNameError
+from agile_core.errors import AgileWarning, UnknownNameError
 from agile_core.plugins import PluginFailure, PluginHost
 
 
@@ -77,7 +78,13 @@ class Registry:
             for impl in reversed(getattr(host.pm.hook, hook).get_hookimpls()):
                 current["plugin"] = impl.plugin_name
                 try:
-                    impl.function(**{k: kwargs[k] for k in impl.argnames})
+                    with warnings.catch_warnings(record=True) as caught:  # AgileWarning -> a CLI "warning:" line
+                        warnings.simplefilter("always", AgileWarning)
+                        impl.function(**{k: kwargs[k] for k in impl.argnames})
+                    host.warnings += [str(w.message) for w in caught if issubclass(w.category, AgileWarning)]
+                    for w in caught:
+                        if not issubclass(w.category, AgileWarning):
+                            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
                 except Exception as exc:  # noqa: BLE001 - one plugin must not take the rest down
                     info = host.infos.get(impl.plugin_name)
                     src = f"{info.source} {info.origin}" if info else "?"

@@ -507,3 +507,11 @@ def test_paths_in_a_file_resolve_inside_its_folder(tmp_path):
         resolve_inside(owner, "link.stl", "geometry.mesh")
     with pytest.raises(ConfigError, match="no such file"):
         resolve_inside(owner, "cad/missing.stl", "geometry.mesh")
+
+
+def test_tasks_path_pointing_nowhere_warns(tmp_path, monkeypatch, cli):
+    monkeypatch.setenv("AGILE_TASKS_PATH", str(tmp_path / "nowhere"))
+    result = cli("tasks", "list", "--json")
+    assert result.exit_code == 0
+    assert f"warning: AGILE_TASKS_PATH: folder '{tmp_path / 'nowhere'}' does not exist" in result.stderr
+    assert {t["name"] for t in json.loads(result.stdout)} >= {"peg_in_hole", "screwing", "connector_insertion"}

@@ -9,8 +9,10 @@ file cannot hide the other tasks.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
+from agile_core.errors import AgileWarning
 from agile_core.hookspecs import hookimpl
 from agile_core.locations import PROJECT_ROOT
 
@@ -20,9 +22,12 @@ TASKS_ENV = "AGILE_TASKS_PATH"
 def task_dirs() -> list[Path]:
     roots = [PROJECT_ROOT / "tasks"] + [Path(p) for p in os.environ.get(TASKS_ENV, "").split(os.pathsep) if p]
     out = []
-    for root in roots:
-        if root.is_dir():
-            out += sorted(d for d in root.iterdir() if (d / "task.yaml").is_file())
+    for i, root in enumerate(roots):
+        found = sorted(d for d in root.iterdir() if (d / "task.yaml").is_file()) if root.is_dir() else []
+        if i > 0 and not found:  # a folder the user named that gives no task is a mistake, not a default
+            what = "does not exist" if not root.exists() else "has no task folders (<name>/task.yaml)"
+            warnings.warn(AgileWarning(f"{TASKS_ENV}: folder '{root}' {what}; no tasks loaded from it"), stacklevel=2)
+        out += found
     return out
 
 
