@@ -249,6 +249,9 @@ def test_task_yaml_is_a_valid_task_or_one_error(data, kinds):
     event("valid task")
     assert geoms and all(g["body"] in ("part", "object") for g in geoms)
     for g in geoms:
+        if g["type"] == "mesh":
+            assert Path(g["mesh_file"]).is_file()
+            continue
         size = np.asarray(g["size_m"], dtype=float)
         assert np.all(np.isfinite(size)) and np.all(size > 0), g
         assert np.all(np.isfinite(g.get("pos_m", [0, 0, 0])))
