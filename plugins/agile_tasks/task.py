@@ -67,8 +67,6 @@ class AssemblyTask:
             raise ConfigError(f"{self.data_dir / 'task.yaml'}: task kind '{kind.name}' built no geometry "
                               f"({type(geometry).__name__}); expected a TaskGeometry with geoms")
         for g in geometry.geoms:  # dimensions that are each valid can still leave no material (a wall < 0)
-            if g.get("type") == "mesh":  # sized by its mesh file, checked by the kind that made it
-                continue
             size = np.asarray(g.get("size_m", []), dtype=float)
             if g.get("type") == "mesh":  # size_m is unused: the mesh file is the shape
                 pass
