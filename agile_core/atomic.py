@@ -42,11 +42,19 @@ def atomic_output(path: Path) -> Iterator[str]:
     """``with atomic_output(p) as tmp: write(tmp)`` -> ``p`` appears only once ``write`` returned."""
     path = Path(path)
     previous = None
-    if threading.current_thread() is threading.main_thread():
+    main = threading.current_thread() is threading.main_thread()
+    if main:
         previous = signal.signal(signal.SIGTERM, _raise_terminated)  # before the temporary exists
     tmp = None
     try:
-        tmp = temp_path_for(path)
+        # Ctrl-C or SIGTERM while the temporary is being created would otherwise strike between its
+        # creation and ``tmp`` knowing its name: hold them until it is known, so cleanup can find it.
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM}) if main else None
+        try:
+            tmp = temp_path_for(path)
+        finally:
+            if mask is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         yield tmp
         os.replace(tmp, path)
     except _Terminated:
