@@ -320,6 +320,9 @@ def test_allocation_json_example_in_docs_is_current(cli):
     assert '"target_pose": {"pos_m": [0.0, 0.0, 0.1], "yaw_deg": 0.0}' in example
     assert "elapsed_ms" not in example.split("--timings")[0]
     assert set(re.findall(r'"(\w+)":', example)) >= set(doc) - {"localization_mm"}
+    table = re.search(r"```console\n\$ \.venv/bin/agile allocate peg_in_hole\n(.*?)```", text, re.S).group(1)
+    for r in doc["robots"]:
+        assert re.search(rf"{r['name']}\s+│ yes\s+│ {r['score']:.1f}\s", table), (r["name"], r["score"], table)
 
 
 # -- nothing lost: output files are complete or absent --------------------------------------------------
@@ -515,3 +518,33 @@ def test_tasks_path_pointing_nowhere_warns(tmp_path, monkeypatch, cli):
     assert result.exit_code == 0
     assert f"warning: AGILE_TASKS_PATH: folder '{tmp_path / 'nowhere'}' does not exist" in result.stderr
     assert {t["name"] for t in json.loads(result.stdout)} >= {"peg_in_hole", "screwing", "connector_insertion"}
+
+
+@pytest.mark.slow
+def test_learn_with_a_fixed_seed_gives_the_same_policy(tmp_path):
+    # Issue 16 item 5 for `agile learn`: the same seed gives the same weights bit for bit
+    # (measured: also across 1 and 2 torch threads for this network size).
+    import torch
+
+    from agile_learning.policy import load_policy
+    from agile_learning.ppo import train
+    from agile_tasks.task import AssemblyTask
+
+    task = AssemblyTask(PROJECT / "tasks" / "peg_in_hole")
+    ppo = task.spec.ppo.model_copy(update=dict(n_envs=64, frames_per_batch=2048, minibatch_size=512, epochs=4,
+                                               frames=2048))
+    threads = torch.get_num_threads()
+    weights = []
+    try:
+        for n, out in ((1, tmp_path / "a"), (1, tmp_path / "b"), (2, tmp_path / "c")):
+            torch.set_num_threads(n)
+            train(task, ppo, out, seed=0, eval_every=0, write_nominal=False)
+            weights.append(load_policy(out / "policy.pt", task.name).state_dict())
+    finally:
+        torch.set_num_threads(threads)
+    for other in weights[1:]:
+        assert all(torch.equal(weights[0][k], other[k]) for k in weights[0])
+    different_seed = tmp_path / "d"
+    train(task, ppo, different_seed, seed=1, eval_every=0, write_nominal=False)
+    changed = load_policy(different_seed / "policy.pt", task.name).state_dict()
+    assert not all(torch.equal(weights[0][k], changed[k]) for k in changed)  # the seed is what fixes it

@@ -78,11 +78,11 @@ def score_texts(values: list[float | None], min_digits: int = 5, max_digits: int
     finite = [v for v in values if v is not None]
     digits = min_digits
     while digits < max_digits:
-        texts = {v: format(v, f".{digits}g") for v in finite}
+        texts = {v: format(v, f"#.{digits}g") for v in finite}
         if len(set(texts.values())) == len(set(finite)):
             break
         digits += 1
-    return ["—" if v is None else format(v, f".{digits}g") for v in values]
+    return ["—" if v is None else format(v, f"#.{digits}g") for v in values]
 
 
 def print_allocation(report) -> None:
