@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import multiprocessing as mp
 import os
+import pickle
 import signal
 import socket
 import sys
@@ -158,7 +159,7 @@ def _die_with_parent() -> None:
 
 
 def _worker_main(conn, parent_pid: int, warmup: Callable | None) -> None:
-    """A pool worker: run (index, fn, item) messages until None or the pipe closes."""
+    """A pool worker: run (index, pickled (fn, item)) messages until None or the pipe closes."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group; the driver stops us
     _die_with_parent()
     if os.getppid() != parent_pid:  # the driver died before prctl took effect
@@ -172,7 +173,12 @@ def _worker_main(conn, parent_pid: int, warmup: Callable | None) -> None:
             return
         if msg is None:
             return
-        index, fn, item = msg
+        index, payload = msg
+        try:
+            fn, item = pickle.loads(payload)
+        except Exception as exc:  # noqa: BLE001 - e.g. the function's module is not importable here
+            conn.send((index, False, f"cannot load the item in the worker: {error_line(exc)}", 0.0))
+            continue
         ok, value, wall = _call(fn, item)
         try:
             conn.send((index, ok, value, wall))
@@ -253,7 +259,7 @@ class ProcessExecutor:
                     i = pending.popleft()
                     attempts[i] += 1
                     try:
-                        w.conn.send((i, fn, items[i]))
+                        w.conn.send((i, pickle.dumps((fn, items[i]))))
                     except (BrokenPipeError, OSError):  # died while idle: the item never started
                         attempts[i] -= 1
                         pending.appendleft(i)

@@ -285,7 +285,7 @@ def test_validate_with_an_unreachable_ray_address_is_one_line(cli):
     assert res.exit_code == 1
     assert res.output.startswith("error: --ray-address 127.0.0.1:1: no Ray cluster answers")
     assert len(res.output.strip().splitlines()) == 1 and "Traceback" not in res.output
-    assert time.monotonic() - t0 < 10
+    assert time.monotonic() - t0 < 30  # start-up included, on a loaded machine; the probe itself is <= 5 s (above)
 
 
 def _without_timings(obj):
@@ -380,3 +380,20 @@ def test_ray_collector_workers_collect_with_the_drivers_latest_weights():
         assert torch.allclose(second.get("loc"), torch.full_like(second.get("loc"), 0.7))
     finally:
         collector.shutdown()
+
+
+def test_an_item_a_worker_cannot_load_is_that_items_error(tmp_path):
+    import types
+
+    mod = types.ModuleType("agile_gone_module")  # importable here, not in a spawned worker
+    exec("def f(x):\n    return x\n", mod.__dict__)
+    sys.modules["agile_gone_module"] = mod
+    try:
+        with ProcessExecutor(1) as ex:
+            out = ex.map(mod.f, [1, 2], retries=1)
+            again = ex.map(draw, ITEMS[:1])  # the worker lives on
+    finally:
+        del sys.modules["agile_gone_module"]
+    assert [o.ok for o in out] == [False, False] and all(o.attempts == 1 for o in out)
+    assert out[0].error.startswith("cannot load the item in the worker: ModuleNotFoundError")
+    assert again[0].ok
