@@ -16,7 +16,8 @@ import numpy as np
 
 from agile_core import boundary
 from agile_core.assign import assign
-from agile_core.deviation import MODELS as REALIZATIONS, realize
+from agile_core.deviation import (ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
+                                  outcome_samples, realize_details)
 from agile_core.errors import AgileError, UnknownNameError, UsageError
 from agile_core.geometry import parse_target_pose, yaw_deg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
@@ -81,8 +82,12 @@ class Cell:
         robots: str | Sequence[str] | None = None,
         robots_dir: Iterable[Path] = (),
         registry: Registry | None = None,
+        localization_mm: float = DEFAULT_LOCALIZATION_MM,
     ):
+        if not (np.isfinite(localization_mm) and localization_mm >= 0):
+            raise UsageError(f"--localization-mm {localization_mm}: must be a finite error >= 0 mm")
         self.registry = registry or default_registry()
+        self.localization_mm = float(localization_mm)  # the cell's part-localization error (1 sigma): one source
         loaded = load_robots(list(robots_dir), self.registry.model_names())
         if robots is not None and not isinstance(robots, str):
             robots = ",".join(robots)
@@ -101,11 +106,11 @@ class Cell:
             self._evaluators[key] = self.registry.evaluator(name, **(options or {}))
         return self._evaluators[key]
 
-    def context(self, task, localization_mm: float) -> EvaluationContext:
+    def context(self, task, localization_mm: float, outcome_samples: dict | None = None) -> EvaluationContext:
         """What evaluators may know about the task and the cell."""
         clearance = boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m)
         return EvaluationContext(task=task.name, clearance_m=float(clearance), localization_m=localization_mm * 1e-3,
-                                 make_evaluator=self.registry.evaluator)
+                                 outcome_samples=outcome_samples, make_evaluator=self.registry.evaluator)
 
     def run(
         self,
@@ -114,12 +119,20 @@ class Cell:
         evaluator: str = "aif",
         evaluator_options: dict | None = None,
         target_pose=None,
-        realization: str = "static",
+        realization: str = DEFAULT_MODEL,
         nominal: NominalPath | None = None,
         policy: Path | None = None,
-        localization_mm: float = 0.0,
+        localization_mm: float | None = None,
     ) -> TaskRun:
-        """Allocate one task. ``nominal`` (or the rollout of ``policy``) replaces the shipped nominal path."""
+        """Allocate one task. ``nominal`` (or the rollout of ``policy``) replaces the shipped nominal path.
+
+        ``localization_mm`` overrides the cell's part-localization error for this run (None: the cell's).
+        """
+        if localization_mm is None:
+            localization_mm = self.localization_mm
+        if ALIASES.get(realization, realization) == "paper":
+            localization_mm = 0.0  # the paper's Δx counts the robot's repeatability only (eqs. 4-6)
+        realization = ALIASES.get(realization, realization)
         if realization not in REALIZATIONS:
             raise UnknownNameError.of("realization model", realization, REALIZATIONS)
         t0 = time.perf_counter()
@@ -133,13 +146,19 @@ class Cell:
         nominal_world, paths = solved.nominal_world, solved.paths
         if not (np.isfinite(localization_mm) and localization_mm >= 0):
             raise UsageError(f"--localization-mm {localization_mm}: must be a finite error >= 0 mm")
-        dx = realize([r.spec for r in self.robots], paths, models, model=realization,
-                     localization_m=localization_mm * 1e-3)
+        clearance_m = float(boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m))
+        try:
+            real = realize_details([r.spec for r in self.robots], paths, models, model=realization,
+                                   localization_m=localization_mm * 1e-3, clearance_m=clearance_m)
+        except ValueError as exc:
+            raise AgileError(f"task '{task.name}', Δx model '{realization}': {exc}") from None
         candidates = [
-            Candidate(spec=r.spec, path=p, dx_m=np.asarray(d, dtype=float), feasible=p.feasible, reasons=list(p.reasons))
-            for r, p, d in zip(self.robots, paths, dx)
+            Candidate(spec=r.spec, path=p, dx_m=np.asarray(d.dx_m, dtype=float), feasible=p.feasible,
+                      reasons=list(p.reasons))
+            for r, p, d in zip(self.robots, paths, real)
         ]
-        context = self.context(task, localization_mm)
+        samples = outcome_samples([r.spec.name for r in self.robots], real, realization)
+        context = self.context(task, localization_mm, samples)
         scores = boundary.evaluate(ev, nominal_world, candidates, context)
         chosen = _choose(scores)
         robots = []
@@ -261,20 +280,20 @@ def allocate(
     evaluator: str = "aif",
     evaluator_options: dict | None = None,
     target_pose=None,
-    realization: str = "static",
+    realization: str = DEFAULT_MODEL,
     policy: Path | None = None,
-    localization_mm: float = 0.0,
+    localization_mm: float = DEFAULT_LOCALIZATION_MM,
     assign_capacity: int | None = None,
 ) -> AllocationReport | list[AllocationReport] | AssignmentReport:
     """Allocate one task (-> AllocationReport) or several (-> list), or assign several
     tasks jointly when ``assign_capacity`` is given (-> AssignmentReport)."""
-    cell = Cell(robots, robots_dir)
+    cell = Cell(robots, robots_dir, localization_mm=localization_mm)
     names = [tasks] if isinstance(tasks, str) else list(tasks)
     if not names:
         raise UsageError("no task given; see `agile tasks list`")
     runs = [
         cell.run(n, evaluator=evaluator, evaluator_options=evaluator_options, target_pose=target_pose,
-                 realization=realization, policy=policy, localization_mm=localization_mm)
+                 realization=realization, policy=policy)
         for n in names
     ]
     if assign_capacity is not None:

@@ -337,6 +337,9 @@ class EvaluationContext:
     task: str
     clearance_m: float  # the task's diametral clearance
     localization_m: float = 0.0  # the cell's part-localization error (1 sigma), shared by every robot
+    # Per robot name, (S,) the deviation model's predicted outcome (hold force, N; lower is better) on S parts drawn
+    # with common random numbers: what "probability = P(this robot gives the best outcome)" is counted on. None: absent.
+    outcome_samples: dict[str, np.ndarray] | None = None
     make_evaluator: Any = None  # (name, **options) -> Evaluator, for evaluators that wrap another
 
 

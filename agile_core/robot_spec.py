@@ -44,6 +44,8 @@ class RobotSpec(BaseModel):
     base: Pose = Field(default_factory=Pose, description="robot base in the cell frame")
     tool: Pose = Field(default_factory=Pose, description="flange -> tool centre point")
     description: str = Field(default="", max_length=2000, description="free text shown in listings")
+    joint_frictionloss_nm: list[Annotated[float, Field(ge=0)]] | None = Field(
+        default=None, description="Coulomb friction loss per joint in N·m (for robot models that do not provide it)")
 
     @property
     def family(self) -> str:

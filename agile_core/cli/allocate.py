@@ -12,6 +12,7 @@ import typer
 
 from agile_core.cli.common import (ExecutorOpt, JsonOpt, RayAddressOpt, RobotsDirOpt, WorkersOpt, echo_json, print_table,
                                    yes_no)
+from agile_core.deviation import DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL
 from agile_core.errors import UsageError, shown
 
 
@@ -142,9 +143,13 @@ def register(app: typer.Typer) -> None:
             None, "--evaluator-option", "-o", help="KEY=VALUE passed to the evaluator (repeatable), e.g. threshold=150"
         ),
         target_pose: Optional[str] = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg]"),
-        realization: str = typer.Option("static", "--realization", help="Δx model: static (paper) | configuration"),
+        realization: str = typer.Option(
+            DEFAULT_MODEL, "--realization",
+            help="Δx model: physical (default: localization, repeatability, joint friction, posture) | "
+                 "paper (eqs. 4-6; alias static) | configuration"),
         localization_mm: float = typer.Option(
-            0.0, "--localization-mm", help="error of the measured part pose, added to each robot's in Δx (0 = paper)"
+            DEFAULT_LOCALIZATION_MM, "--localization-mm",
+            help="the cell's part-localization error, 1 σ per axis, mm (physical model; the physics check's default)"
         ),
         policy: Optional[Path] = typer.Option(None, "--policy", help="policy file to roll out instead of the shipped nominal path (one task)"),
         assign: bool = typer.Option(False, "--assign", help="assign the tasks jointly to the cell's robots"),

@@ -160,12 +160,17 @@ def block_cells_for(state_cells: int) -> int:
     return max(1, (state_cells - 2) // 2)
 
 
-def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, obs_cells: int) -> Windows:
-    """Cut an (n, 3) world path (n >= 2, finite; checked by the caller) into windows."""
+def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, obs_cells: int,
+                 block_cells: int | None = None) -> Windows:
+    """Cut an (n, 3) world path (n >= 2, finite; checked by the caller) into windows.
+
+    ``block_cells`` (default :func:`block_cells_for` of ``state_cells``) may be smaller, leaving a wider margin
+    round the path in each window (room for a wide blur).
+    """
     axes = principal_axes(positions_m)
     w = axes.coords(positions_m)  # (n, 3)
     n = len(w)
-    B = block_cells_for(state_cells)
+    B = block_cells_for(state_cells) if block_cells is None else min(int(block_cells), block_cells_for(state_cells))
     block_m = B * cell_size_m
     step = np.abs(np.diff(w, axis=0)).max(axis=1)  # (n-1,)
     pieces = np.maximum(1, np.ceil(step / block_m - 1e-9)).astype(int)

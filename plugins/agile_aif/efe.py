@@ -101,10 +101,18 @@ def preference_log_grid(obs_u, obs_v, n_obs: int) -> np.ndarray:
     return preference_log(np.asarray(obs_v) * n_obs + np.asarray(obs_u), n_obs * n_obs)
 
 
-def preference_hit_miss(n_cells: int) -> tuple[float, float]:
-    """``(ln C_hit, ln C_miss)`` of :func:`preference_log` over ``n_cells`` observation cells."""
-    z = 1.0 + n_cells * EPS
-    return float(np.log((1.0 + EPS) / z + EPS)), float(np.log(EPS / z + EPS))
+def preference_hit_miss(n_cells: int, cost_nats: float | None = None) -> tuple[float, float]:
+    """``(ln C_hit, ln C_miss)`` over ``n_cells`` observation cells.
+
+    ``cost_nats=None``: :func:`preference_log`'s one-hot C with the EPS floor (the paper's noiseless C; leaving
+    costs ≈ 36.8 nats). A finite ``cost_nats`` λ: ``C = softmax(−λ · [o ≠ nominal])``, exactly
+    ``ln C_miss = ln C_hit − λ`` (no floor).
+    """
+    if cost_nats is None:
+        z = 1.0 + n_cells * EPS
+        return float(np.log((1.0 + EPS) / z + EPS)), float(np.log(EPS / z + EPS))
+    ln_hit = -float(np.log1p((n_cells - 1) * np.exp(-cost_nats)))
+    return ln_hit, ln_hit - float(cost_nats)
 
 
 def paper_initial_state(D: np.ndarray, A: np.ndarray, o: np.ndarray) -> np.ndarray:
@@ -401,23 +409,49 @@ def step_efe(states: np.ndarray, A: np.ndarray, obs_nominal: np.ndarray):
     np.log(lq, out=lq)
     lq *= q
     neg_entropy = lq.sum(axis=0)
-    q_hit = q[np.asarray(obs_nominal).ravel(), np.arange(S.shape[1])]
+    o_nom = np.asarray(obs_nominal).ravel()
+    q_hit = q[o_nom, np.arange(S.shape[1])]
     amb = ambiguity_vector(A) @ S
-    return neg_entropy.reshape(batch), q_hit.reshape(batch), amb.reshape(batch)
+    dist = np.abs(np.arange(q.shape[0])[:, None] - o_nom[None, :])  # (n_obs, P) cells from the preferred one
+    exp_dist = (q * dist).sum(axis=0)
+    return neg_entropy.reshape(batch), q_hit.reshape(batch), amb.reshape(batch), exp_dist.reshape(batch)
 
 
-def plane_efe(parts_u, parts_v, n_obs: int):
+def distance_preference_log_norm(obs_nominal: np.ndarray, n_obs: int, cost_nats: float) -> np.ndarray:
+    """``ln Z = ln Σ_o exp(−λ |o − o_nom|)`` of a 1-D preference ``C_o ∝ exp(−λ |o − o_nom|)``, (...) -> (...)."""
+    o = np.arange(n_obs)
+    d = np.abs(o - np.asarray(obs_nominal)[..., None])
+    return np.log(np.exp(-cost_nats * d).sum(axis=-1))
+
+
+def distance_preference_log(obs_u, obs_v, n_obs: int, cost_nats: float) -> np.ndarray:
+    """Dense ``ln C`` over a plane's grid (index o_v * n_obs + o_u): ``C ∝ exp(−λ (|Δu| + |Δv|))`` (for tests)."""
+    o = np.arange(n_obs)
+    lu = -cost_nats * np.abs(o - obs_u) - distance_preference_log_norm(np.asarray(obs_u), n_obs, cost_nats)
+    lv = -cost_nats * np.abs(o - obs_v) - distance_preference_log_norm(np.asarray(obs_v), n_obs, cost_nats)
+    return (lv[:, None] + lu[None, :]).ravel()
+
+
+def plane_efe(parts_u, parts_v, n_obs: int, cost_nats: float | None = None, obs_u=None, obs_v=None):
     """A plane's ``(risk, ambiguity)`` from the :func:`step_efe` parts of its two axes.
 
     For the product state ``s_u ⊗ s_v`` with ``A = A_u ⊗ A_v``: ``q = q_u ⊗ q_v``,
-    ``Σ q ln q = Σ q_u ln q_u + Σ q_v ln q_v``, ``h·s = h_u·s_u + h_v·s_v``, and
-    the preferred cell is hit with probability ``q_hit,u · q_hit,v``; so
-    ``risk = Σ q ln q − [H ln C_hit + (1 − H) ln C_miss]`` with the plane's
-    one-hot C over ``n_obs²`` cells (equal to the dense grid value to ~EPS).
+    ``Σ q ln q = Σ q_u ln q_u + Σ q_v ln q_v``, ``h·s = h_u·s_u + h_v·s_v``.
+
+    ``cost_nats=None`` (the paper's noiseless C): one-hot C over ``n_obs²`` cells with the EPS floor; the
+    preferred cell is hit with probability ``q_hit,u · q_hit,v``, so ``risk = Σ q ln q − [H ln C_hit +
+    (1 − H) ln C_miss]``. A finite ``cost_nats`` λ: ``C ∝ exp(−λ (|o_u − ō_u| + |o_v − ō_v|))``, a cost of λ
+    nats per observation cell of distance from the preferred cell (``obs_u``, ``obs_v`` its indices), which
+    factorizes: ``risk = Σ q ln q + λ (E|Δu| + E|Δv|) + ln Z_u + ln Z_v``.
     """
-    ne_u, hit_u, amb_u = parts_u
-    ne_v, hit_v, amb_v = parts_v
-    ln_hit, ln_miss = preference_hit_miss(n_obs * n_obs)
-    H = hit_u * hit_v
-    risk = ne_u + ne_v - (H * ln_hit + (1.0 - H) * ln_miss)
+    ne_u, hit_u, amb_u, dist_u = parts_u
+    ne_v, hit_v, amb_v, dist_v = parts_v
+    if cost_nats is None:
+        ln_hit, ln_miss = preference_hit_miss(n_obs * n_obs)
+        H = hit_u * hit_v
+        risk = ne_u + ne_v - (H * ln_hit + (1.0 - H) * ln_miss)
+    else:
+        lnZ = distance_preference_log_norm(obs_u, n_obs, cost_nats) + distance_preference_log_norm(obs_v, n_obs,
+                                                                                                    cost_nats)
+        risk = ne_u + ne_v + cost_nats * (dist_u + dist_v) + lnZ
     return risk, amb_u + amb_v

@@ -25,12 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# RP = (E[l] + 3 std[l]) / sigma for l ~ chi(3) * sigma (ISO 9283 definition).
-CHI3_MEAN = 2.0 * np.sqrt(2.0 / np.pi)
-CHI3_STD = np.sqrt(3.0 - CHI3_MEAN**2)
-RP_PER_SIGMA = CHI3_MEAN + 3.0 * CHI3_STD  # ≈ 3.616
-
-DEFAULT_LOCALIZATION_MM = 0.3
+# The ISO 9283 mapping and the cell's localization error live in core: the evaluator's deviation model uses the same.
+from agile_core.deviation import (  # noqa: E402
+    CHI3_MEAN,  # noqa: F401
+    CHI3_STD,  # noqa: F401
+    DEFAULT_LOCALIZATION_MM,
+    RP_PER_SIGMA,  # noqa: F401
+)
 
 
 def sigma_from_repeatability_m(repeatability_m: float) -> float:

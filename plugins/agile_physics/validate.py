@@ -1,18 +1,29 @@
 """Does the evaluator's ranking predict the physics? (the ``agile validate`` engine)
 
-For every robot: the evaluator's score (lower is better) and the physics
-figures from :func:`agile_physics.simulate.simulate_robot`, the ranking by
-each, Kendall's τ between them (``scipy.stats.kendalltau``, τ-b), and whether
-the evaluator's chosen robot is the physics' best.
+For every robot: the evaluator's score (lower is better) and probability, the
+physics figures from :func:`agile_physics.simulate.simulate_robot`, the ranking
+by each, Kendall's τ-b between them (``scipy.stats.kendalltau``), whether the
+evaluator's chosen robot is the physics' best, and how often each robot gave
+the best outcome (``win_rate``) next to the evaluator's ``probability``.
 
-The physics figure that ranks robots is :data:`RANK_METRIC`, the median over
-runs of the contact force while the object is held at the assembled pose:
-the quasi-static Hooke's-law force ``k · Δx`` the evaluator's
-force-normalized displacement stands for. Peak (impact-dominated) and
-time-mean forces are reported beside it, with their own τ.
+**The physics ranking** (:data:`RANKING`, chosen before any sweep): success
+rate first (higher is better), ties broken by the median over runs of the
+contact force while the object is held at the assembled pose (lower is
+better; the quasi-static Hooke's-law force ``k · Δx``). Two robots tie when
+their success rates are equal and their hold forces are within
+:data:`TIE_N`. Peak (impact-dominated) and time-mean forces are reported
+beside it, with their own τ.
+
+**win_rate**: run ``i`` of every robot has the same part-localization error
+(common random numbers), so run ``i`` is one trial of "which robot does this
+part best": the winner is the robot that succeeded with the lowest hold force
+(robots within :data:`TIE_N` of it share the win equally); a run in which no
+robot succeeded has no winner and is left out. ``win_rate`` of a robot is its
+share of the wins, so the win rates of the feasible robots sum to 1 (when any
+run has a winner). ``tv_distance`` = ½ Σ |probability − win_rate|.
 
 A validation in which no robot touched the part in any run, or in which the
-physics figure is the same for every robot (e.g. all zero), has nothing to
+physics does not rank the robots apart (every robot tied), has nothing to
 predict: it is *inconclusive* and never counts as agreement. When several
 robots tie for the physics' best, the evaluator agrees if it chose one of them.
 """
@@ -28,8 +39,9 @@ from scipy.stats import kendalltau
 from agile_physics.simulate import PhysicsOptions, RobotSimulation, simulate_robot
 
 RANK_METRIC = "hold_contact_force_n"
+RANKING = "success_rate (higher better), then median hold_contact_force_n (lower better)"
 TIE_N = 1e-3  # physics figures closer than this (N) do not rank robots apart
-ALSO_REPORTED = ("peak_contact_force_n", "mean_contact_force_n", "rms_deviation_mm")
+ALSO_REPORTED = ("peak_contact_force_n", "mean_contact_force_n", "rms_deviation_mm", RANK_METRIC)
 
 
 def _tau(x: list, y: list) -> float | None:
@@ -53,6 +65,59 @@ def _ranks(values: list) -> list[int | None]:
     return out
 
 
+def physics_order_key(row: dict) -> tuple[float, float] | None:
+    """Sort key of :data:`RANKING` (smaller is better), or None without physics figures."""
+    s, h = row.get("success_rate"), row.get(RANK_METRIC)
+    if s is None or h is None or not np.isfinite(h):
+        return None
+    return (-float(s), float(h))
+
+
+def physics_ranks(rows: list[dict]) -> list[float | None]:
+    """Dense physics rank per row (1 = best; robots tied by :data:`RANKING` share a rank); None without figures."""
+    keys = [physics_order_key(r) if r.get("feasible", True) else None for r in rows]
+    idx = sorted((i for i, k in enumerate(keys) if k is not None), key=lambda i: keys[i])
+    out: list[float | None] = [None] * len(rows)
+    rank, prev = 0, None
+    for i in idx:
+        k = keys[i]
+        if prev is None or k[0] != prev[0] or k[1] > prev[1] + TIE_N:
+            rank += 1
+            prev = k
+        out[i] = float(rank)
+    return out
+
+
+def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[float | None], int]:
+    """Share of runs in which each robot gave the best outcome (module docstring), and the number of decided runs."""
+    n_runs = max((len(s.runs) for s, f in zip(sims, feasible) if f), default=0)
+    wins = np.zeros(len(sims))
+    decided = 0
+    for i in range(n_runs):
+        hold = np.full(len(sims), np.inf)
+        for j, (s, f) in enumerate(zip(sims, feasible)):
+            if f and i < len(s.runs):
+                r = s.runs[i]
+                if r.status == "ok" and r.success and np.isfinite(r.hold_contact_force_n):
+                    hold[j] = r.hold_contact_force_n
+        if not np.isfinite(hold).any():
+            continue
+        best = hold <= hold.min() + TIE_N
+        wins[best] += 1.0 / best.sum()
+        decided += 1
+    if decided == 0:
+        return [None] * len(sims), 0
+    return [float(w / decided) if f else None for w, f in zip(wins, feasible)], decided
+
+
+def tv_distance(p: list, q: list) -> float | None:
+    """½ Σ |p − q| over the entries where both are known (None if any feasible entry is missing)."""
+    pairs = [(a, b) for a, b in zip(p, q) if a is not None or b is not None]
+    if not pairs or any(a is None or b is None for a, b in pairs):
+        return None
+    return float(0.5 * sum(abs(a - b) for a, b in pairs))
+
+
 @dataclass
 class Validation:
     task: str
@@ -60,9 +125,11 @@ class Validation:
     rows: list[dict] = field(default_factory=list)
     chosen: str | None = None
     physics_best: str | None = None
-    physics_best_tied: list = field(default_factory=list)  # every robot within TIE_N of the best
+    physics_best_tied: list = field(default_factory=list)  # every robot tied with the best by RANKING
     kendall_tau: float | None = None
     kendall_tau_by: dict = field(default_factory=dict)
+    decided_runs: int = 0
+    tv_distance: float | None = None
     agrees: bool = False
     verdict: str = "inconclusive"  # "agrees" | "disagrees" | "inconclusive"
     note: str = ""
@@ -72,12 +139,14 @@ class Validation:
         return {
             "task": self.task,
             "evaluator": self.evaluator,
-            "rank_metric": RANK_METRIC,
+            "ranking": RANKING,
             "chosen": self.chosen,
             "physics_best": self.physics_best,
             "physics_best_tied": self.physics_best_tied,
             "kendall_tau": self.kendall_tau,
             "kendall_tau_by": self.kendall_tau_by,
+            "decided_runs": self.decided_runs,
+            "tv_distance": self.tv_distance,
             "agrees": self.agrees,
             "verdict": self.verdict,
             "note": self.note,
@@ -101,22 +170,27 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
             "stiffness_n_per_m": sim.stiffness_n_per_m,
             "repeatability_mm": sim.repeatability_mm,
             **{k: s[k] for k in ("runs", "stable_runs", "unstable_runs", "touched_runs", "success_rate",
-                                 RANK_METRIC, *ALSO_REPORTED)},
+                                 *ALSO_REPORTED)},
         })
     feas = [r for r in rows if r["feasible"]]
+    wr, decided = win_rates(sims, [r["feasible"] for r in rows])
+    # Probabilities of the feasible robots renormalized over them (an evaluator may have scored others too).
+    probs = [r["probability"] for r in rows]
+    for r, w in zip(rows, wr):
+        r["win_rate"] = w
     score_vals = [r["score"] for r in rows]
-    phys_vals = [r[RANK_METRIC] if r["feasible"] else None for r in rows]
-    for r, a, b in zip(rows, _ranks(score_vals), _ranks(phys_vals)):
-        r["rank_evaluator"], r["rank_physics"] = a, b
-    v = Validation(task=task, evaluator=evaluator, rows=rows, options=options or {})
+    phys = physics_ranks(rows)
+    for r, a, b in zip(rows, _ranks(score_vals), phys):
+        r["rank_evaluator"], r["rank_physics"] = a, (None if b is None else int(b))
+    v = Validation(task=task, evaluator=evaluator, rows=rows, options=options or {}, decided_runs=decided)
+    v.tv_distance = tv_distance(probs, wr) if decided else None
     scored = [r for r in feas if r["score"] is not None and np.isfinite(r["score"])]
     v.chosen = min(scored, key=lambda r: r["score"])["robot"] if scored else None
-    measured = [r for r in feas if r[RANK_METRIC] is not None]
+    measured = [r for r, p in zip(rows, phys) if p is not None]
     if measured:
-        best = min(r[RANK_METRIC] for r in measured)
-        v.physics_best_tied = [r["robot"] for r in measured if r[RANK_METRIC] <= best + TIE_N]
+        v.physics_best_tied = [r["robot"] for r, p in zip(rows, phys) if p == 1.0]
         v.physics_best = v.physics_best_tied[0]
-    v.kendall_tau = _tau(score_vals, phys_vals)
+    v.kendall_tau = _tau(score_vals, phys)
     v.kendall_tau_by = {m: _tau(score_vals, [r[m] if r["feasible"] else None for r in rows]) for m in ALSO_REPORTED}
     touched = sum((r["touched_runs"] or 0) for r in feas)
     if not feas:
@@ -126,7 +200,7 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
     elif len(measured) < 2:
         v.note = "fewer than two robots have physics figures: no ranking to compare"
     elif len(v.physics_best_tied) == len(measured):
-        v.note = (f"every robot has the same {RANK_METRIC} (within {TIE_N:g} N): "
+        v.note = (f"every robot ties by {RANKING} (hold forces within {TIE_N:g} N): "
                   "the physics does not rank them, so there is nothing to agree with")
     else:
         v.agrees = v.chosen in v.physics_best_tied
@@ -210,11 +284,26 @@ def _failed(item: SimulationItem, reason: str) -> RobotSimulation:
                            [f"simulation failed: {reason}"])
 
 
+def simulate_cell(run, *, runs: int = 5, seed: int = 0, options: PhysicsOptions = PhysicsOptions(), nominal=None,
+                  progress=None, simulate=simulate_robot) -> list[RobotSimulation]:
+    """Simulate every robot of an allocation ``run`` (a ``Cell.run`` result) with the same seeds."""
+    nominal_part = nominal if nominal is not None else run.task.nominal_path()
+    sims = []
+    for robot, model, path in zip(run.robots, run.models, run.paths):
+        if progress:
+            progress(robot.spec.name)
+        sims.append(simulate(run.task, robot.spec, model, run.T_world_part, runs=runs, seed=seed,
+                             options=options, robot_path=path, nominal=nominal_part))
+    return sims
+
+
 def validate(
     cell,
     task_name: str,
     *,
     evaluator: str = "aif",
+    evaluator_options: dict | None = None,
+    realization: str | None = None,
     target_pose=None,
     runs: int = 5,
     seed: int = 0,
@@ -227,10 +316,15 @@ def validate(
 
     ``executor`` (``agile_core.executor``; default in-process) runs the robots' simulations: the
     figures are the same under every executor, a robot whose worker died is reported infeasible.
+
+    The allocation uses the cell's own part-localization error (``cell.localization_mm``), the same one the
+    physics draws from unless ``options`` says otherwise.
     """
     from agile_core.executor import LocalExecutor
 
-    run = cell.run(task_name, evaluator=evaluator, target_pose=target_pose, nominal=nominal)
+    kw = {} if realization is None else {"realization": realization}
+    run = cell.run(task_name, evaluator=evaluator, evaluator_options=evaluator_options, target_pose=target_pose,
+                   nominal=nominal, **kw)
     nominal_part = nominal if nominal is not None else run.task.nominal_path()
     items = []
     for robot, model, path in zip(run.robots, run.models, run.paths):
@@ -246,5 +340,6 @@ def validate(
     done = iter(zip(flat, executor.map(simulate_item, flat)))
     sims = [_merge([o.value if o.ok else _failed(p, o.error) for p, o in (next(done) for _ in parts)])
             for parts in split]
-    opts = {"runs": runs, "seed": seed, **{k: getattr(options, k) for k in options.__dataclass_fields__}}
+    opts = {"runs": runs, "seed": seed, "realization": run.report.realization,
+            **{k: getattr(options, k) for k in options.__dataclass_fields__}}
     return compare(run.task.name, evaluator, run.scores, sims, opts)

@@ -14,6 +14,8 @@ from agile_robosuite.ik import IKOptions, solve_path
 from agile_robosuite.kinematics import ArmKinematics
 from agile_robosuite.verdict import path_verdict
 
+ROBOSUITE_DEFAULT_FRICTIONLOSS_NM = 0.1  # robosuite.models.robots.RobotModel's default for joints without one
+
 
 def _rigid_problem(T: np.ndarray) -> str:
     T = np.asarray(T, dtype=float)
@@ -81,6 +83,22 @@ class RobosuiteRobot:
         """Yoshikawa sqrt(det(J J^T)) of the 6-row flange Jacobian (frame-invariant under rotation)."""
         J = self.kin.jacobian(q)
         return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
+
+    def joint_frictionloss_nm(self) -> np.ndarray:
+        """(dof,) Coulomb friction loss per joint (N·m) as robosuite simulates it.
+
+        robosuite's ``RobotModel`` keeps a ``frictionloss`` its robot.xml sets and
+        gives every other joint 0.1 N·m (``robot_model.py``: ``set_joint_attribute(
+        "frictionloss", 0.1, force=False)``); read once from the MJCF.
+        """
+        if getattr(self, "_frictionloss", None) is None:
+            import xml.etree.ElementTree as ET
+
+            joints = {j.get("name"): j for j in ET.parse(self.mjcf_path).iter("joint")}
+            self._frictionloss = np.array([float(joints[n].get("frictionloss", ROBOSUITE_DEFAULT_FRICTIONLOSS_NM))
+                                           if n in joints else ROBOSUITE_DEFAULT_FRICTIONLOSS_NM
+                                           for n in self.joint_names])
+        return self._frictionloss.copy()
 
     # -- IK along a path --------------------------------------------------------
     def solve_path(

@@ -2,14 +2,16 @@
 
 It wraps another evaluator (``aif`` by default, ``baseline`` works too): the
 ranking and scores are the inner evaluator's, but a robot whose value at any
-step (per plane) exceeds the threshold is deemed unsuitable — infeasible,
-with a reason naming the step, window and plane. The threshold is either
-given (``threshold=``, in the inner evaluator's per-step unit: nats of G for
-``aif``) or calibrated on the path itself (``dx_limit_m=``, by default the
-task's diametral clearance): the largest per-step value of a reference robot
-whose force-normalized error equals the limit, so robots that are locally
-worse than that reference anywhere on the path are rejected. See
-docs/evaluators.md.
+step (per plane) exceeds the limit is deemed unsuitable — infeasible, with a
+reason naming the step, window and plane. The limit is either a given number
+(``threshold=``, in the inner evaluator's per-step unit: nats of G for
+``aif``) or, by default, a *reference robot* (``dx_limit_m=``, default the
+task's diametral clearance): a twin of each candidate on the same realized
+path with ``Δx = dx_limit_m`` at every point, scored in the same call (same
+grid). A robot is rejected only at a step where its own value exceeds its
+twin's at that step, so — per-step G being increasing in the step's Δx on a
+shared path and grid — a robot whose every Δx is below the limit is never
+rejected (``tests/test_threshold.py`` sweeps it). See docs/evaluators.md.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from agile_core.errors import AgileError, ConfigError
-from agile_core.evaluation import softmax_neg
+from agile_core.deviation import probability_of_best
 from agile_core.interfaces import (BeliefEvaluator, Candidate, EvaluationContext, NominalPath, Score, StepEvaluator,
                                    StepScores)
 from agile_core.robot_spec import RobotSpec
@@ -107,13 +109,36 @@ class ThresholdEvaluator:
         return float(c)
 
     def calibrated_threshold(self, nominal_world: NominalPath, context: EvaluationContext) -> float:
-        """The threshold in force for this path: the given one, or the reference robot's worst step."""
+        """A single number for the limit: the given one, or the nominal-path reference robot's worst step.
+
+        Only for reports: with ``dx_limit_m`` the rejection compares every step with the candidate's own
+        reference twin (:meth:`evaluate`).
+        """
         if self.threshold is not None:
             return self.threshold
         limit = self.dx_limit_for(context)
         ref = self.inner_for(context).step_scores(
             nominal_world, [reference_candidate(len(nominal_world), limit)], context)
         return float(ref.values[0].max())
+
+    def _limits(self, nominal_world: NominalPath, candidates: Sequence[Candidate], context: EvaluationContext):
+        """Per candidate, the (n_planes, n_steps) limit (None if infeasible), the inner step values, a label."""
+        inner = self.inner_for(context)
+        if self.threshold is not None:
+            steps = inner.step_scores(nominal_world, candidates, context)
+            return [None if v is None else np.full_like(v, self.threshold) for v in steps.values], steps, "given"
+        limit = self.dx_limit_for(context)
+        twins = [Candidate(spec=reference_candidate(1, limit).spec.model_copy(update={"name": f"{c.name}~reference"}),
+                           path=c.path, dx_m=np.full(len(np.asarray(c.dx_m)), limit), feasible=c.feasible)
+                 for c in candidates]
+        steps = inner.step_scores(nominal_world, [*candidates, *twins], context)
+        n = len(candidates)
+        values = steps.values[:n]
+        ref = steps.values[n:]
+        steps = StepScores(values=values, policy_step=steps.policy_step, window=steps.window,
+                           plane_names=steps.plane_names, quantity=steps.quantity)
+        label = f"dx_limit_m={limit:g}" + ("" if self.dx_limit_m is not None else " (task clearance)")
+        return [None if v is None or r is None else r for v, r in zip(values, ref)], steps, label
 
     def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
                     context: EvaluationContext) -> StepScores:
@@ -131,22 +156,17 @@ class ThresholdEvaluator:
         """The inner evaluator's Scores, with over-threshold robots turned unsuitable (σ(−G) over the rest)."""
         inner = self.inner_for(context)
         scores = inner.evaluate(nominal_world, candidates, context)
-        steps = inner.step_scores(nominal_world, candidates, context)
-        thr = self.calibrated_threshold(nominal_world, context)
+        limits, steps, source = self._limits(nominal_world, candidates, context)
         out: list[Score] = []
-        for sc, vals in zip(scores, steps.values):
-            extra = {
-                "threshold": thr,
-                "threshold_source": "given"
-                if self.threshold is not None
-                else f"dx_limit_m={self.dx_limit_for(context):g}"
-                + ("" if self.dx_limit_m is not None else " (task clearance)"),
-                "quantity": steps.quantity,
-            }
-            if vals is None or not sc.feasible:
+        for sc, vals, lim in zip(scores, steps.values, limits):
+            extra = {"threshold_source": source, "quantity": steps.quantity}
+            if lim is not None:
+                extra["threshold"] = float(lim.max()) if self.threshold is None else self.threshold
+            if vals is None or lim is None or not sc.feasible:
                 out.append(sc.model_copy(update={"breakdown": {**sc.breakdown, **extra}}))
                 continue
-            over = vals > thr  # (n_planes, n_steps)
+            # Relative slack of 1e-9: the twin and the robot share path and grid, so equal Δx gives equal G.
+            over = vals > lim + 1e-9 * np.abs(lim)  # (n_planes, n_steps)
             extra["max_step_value"] = float(vals.max())
             extra["steps_over"] = int(over.any(axis=0).sum())
             if not over.any():
@@ -154,16 +174,18 @@ class ThresholdEvaluator:
                 continue
             cols = np.flatnonzero(over.any(axis=0))
             t = int(cols[0])
-            p = int(np.argmax(vals[:, t]))
+            p = int(np.argmax(np.where(over[:, t], vals[:, t] - lim[:, t], -np.inf)))
             first = {
                 "step": int(steps.policy_step[t]),
                 "window": int(steps.window[t]),
                 "plane": p,
                 "value": float(vals[p, t]),
+                "limit": float(lim[p, t]),
             }
+            what = "the threshold" if self.threshold is not None else "the reference robot's"
             reason = (
-                f"unsuitable: per-step {steps.quantity} {vals[p, t]:.6g} exceeds the threshold {thr:.6g} at step "
-                f"{first['step']} (window {first['window']}, {steps.plane_names[p]}); "
+                f"unsuitable: per-step {steps.quantity} {vals[p, t]:.6g} exceeds {what} {lim[p, t]:.6g} at step "
+                f"{first['step']} (window {first['window']}, {steps.plane_names[p]}; {source}); "
                 f"{len(cols)} of {vals.shape[1]} steps exceed it"
             )
             out.append(
@@ -179,7 +201,10 @@ class ThresholdEvaluator:
             )
         ok = [i for i, s in enumerate(out) if s.feasible and s.score is not None]
         if ok and all(scores[i].probability is not None for i in ok):
-            prob = softmax_neg(np.array([out[i].score for i in ok]))
+            # P(best) among the robots that remain, on the same outcome samples as the inner evaluator.
+            dx_last = [float(np.asarray(candidates[i].dx_m)[-1]) for i in ok]
+            prob = probability_of_best([out[i].name for i in ok], np.array([out[i].score for i in ok]), dx_last,
+                                       context.outcome_samples)
             for k, i in enumerate(ok):
                 out[i] = out[i].model_copy(update={"probability": float(prob[k])})
         return out
