@@ -12,7 +12,7 @@ from aif_paths import candidate, paper_candidates, path_from, peg_path, realized
 from agile_aif.discretize import principal_axes
 from agile_aif.evaluator import AifEvaluator
 from agile_core.errors import AgileError, ConfigError
-from agile_core.interfaces import Candidate
+from agile_core.interfaces import Candidate, EvaluationContext
 from agile_core.plugins import PluginHost
 from agile_core.registry import Registry
 
@@ -45,18 +45,43 @@ def test_paper_ranking_panda_ur5e_iiwa(mode, noise, step_mm):
     assert G[0] < G[1] < G[2], G  # Panda < UR5e < iiwa (paper Fig. 8)
     p = np.array([s.probability for s in scores])
     np.testing.assert_allclose(p.sum(), 1.0)
-    assert p.argmax() == 0
-    np.testing.assert_allclose(p, np.exp(-(G - G.min())) / np.exp(-(G - G.min())).sum())
+    assert p[0] > p[1] > p[2] > 0  # follows the score order, and no robot is certain to lose
 
 
-def test_identical_robots_get_identical_G():
+def test_probability_is_counted_on_the_outcome_samples_of_the_context():
+    """P(best) = share of the context's draws in which a robot's outcome is lowest, kept in score order."""
+    nominal = peg_path(1.0)
+    n = len(nominal)
+    cands = [candidate("a", 0.1e-3, n), candidate("b", 0.2e-3, n), candidate("c", 0.3e-3, n)]
+    rng = np.random.default_rng(1)
+    shared = rng.normal(size=5000)
+    # in newtons, spread far wider than the 1 mN within which two outcomes count as a tie
+    samples = {"a": 1e3 * (1.0 + 0.5 * shared + rng.normal(size=5000)),
+               "b": 1e3 * (1.2 + 0.5 * shared + rng.normal(size=5000)), "c": 1e3 * (5.0 + rng.normal(size=5000))}
+    X = np.stack([samples[k] for k in "abc"])
+    expected = np.bincount(X.argmin(axis=0), minlength=3) / 5000
+    ctx = EvaluationContext(task="t", clearance_m=2e-4, outcome_samples=samples)
+    p = np.array([s.probability for s in AifEvaluator().evaluate(nominal, cands, ctx)])
+    np.testing.assert_allclose(p, expected, atol=1e-12)  # already in score order: no pooling needed
+    # Samples that contradict the score order are pooled (isotonic): a and b swap their draws.
+    ctx2 = EvaluationContext(task="t", clearance_m=2e-4, outcome_samples={"a": samples["b"], "b": samples["a"],
+                                                                          "c": samples["c"]})
+    p2 = np.array([s.probability for s in AifEvaluator().evaluate(nominal, cands, ctx2)])
+    np.testing.assert_allclose(p2[:2], expected[:2].mean(), atol=1e-12)
+    np.testing.assert_allclose(p2.sum(), 1.0)
+
+
+def test_identical_robots_get_identical_G_and_probability():
     nominal = peg_path(1.0)
     n = len(nominal)
     cands = [candidate("a", 1e-4, n), candidate("b", 1e-4, n), candidate("c", 2e-4, n), candidate("d", 1e-4, n)]
-    G = scores_of(AifEvaluator(), nominal, cands)
-    assert G[0] == G[1] == G[3]
-    # ... and the batch does not change a robot's value
-    np.testing.assert_allclose(scores_of(AifEvaluator(), nominal, cands[:1]), G[:1], rtol=1e-13)
+    scores = AifEvaluator().evaluate(nominal, cands)
+    G = np.array([s.score for s in scores])
+    p = np.array([s.probability for s in scores])
+    assert G[0] == G[1] == G[3] and G[2] > G[0]
+    assert p[0] == p[1] == p[3] > p[2]
+    # ... and the batch does not change a robot's value while the largest Δx (the grid) is the same
+    np.testing.assert_allclose(scores_of(AifEvaluator(), nominal, cands[1:3]), G[1:3], rtol=1e-13)
 
 
 @pytest.mark.parametrize("mode,noise", MODES)
@@ -103,19 +128,49 @@ def test_realized_offset_increases_G():
     np.testing.assert_allclose(G[0], scores_of(AifEvaluator(), nominal, [candidate("x", 0.1e-3, n)])[0], rtol=1e-12)
 
 
-def test_realized_path_outside_the_window_is_clamped_and_finite():
+def test_realized_start_outside_every_window_is_infeasible_not_clamped():
     nominal = peg_path(1.0)
     n = len(nominal)
     axes = principal_axes(nominal.positions_m).axes
-    G = scores_of(
-        AifEvaluator(),
+    scores = AifEvaluator().evaluate(
         nominal,
         [
             Candidate(spec(f"o{k}"), realized_path(f"o{k}", nominal.positions_m + off * axes[2]), np.full(n, 0.1e-3))
-            for k, off in enumerate([0.0, 0.3e-3, 5e-3, 50e-3])
+            for k, off in enumerate([0.0, 0.15e-3, 0.3e-3, 5e-3, 50e-3])
         ],
     )
-    assert np.isfinite(G).all() and G[0] < G[1] < G[2] and G[2] == pytest.approx(G[3])  # clamped to the edge
+    G = [s.score for s in scores]
+    assert np.isfinite(G[:3]).all() and G[0] < G[1] < G[2]  # resolved, not saturated
+    for s in scores[3:]:
+        assert not s.feasible and s.score is None and "outside the" in s.reasons[-1] and "window" in s.reasons[-1]
+
+
+def test_g_grows_with_a_large_deviation_instead_of_saturating():
+    """Windows widen with the largest Δx: 1, 5 and 50 mm are resolved, not clamped to one value."""
+    nominal = peg_path(1.0)
+    n = len(nominal)
+    G = scores_of(AifEvaluator(), nominal, [candidate(f"r{i}", d, n) for i, d in enumerate([1e-3, 2e-3, 5e-3])])
+    assert G[0] < G[1] < G[2] and (G[2] - G[1]) / G[1] > 0.1, G
+
+
+@pytest.mark.parametrize("dx_mm", [0.01, 0.03, 0.1, 0.3, 1.0, 2.5])
+def test_a_2x_deviation_is_visible_at_any_size(dx_mm):
+    nominal = peg_path(1.0)
+    n = len(nominal)
+    ctx = EvaluationContext(task="t", clearance_m=2e-4)
+    G = [s.score for s in AifEvaluator().evaluate(nominal, [candidate("a", dx_mm * 1e-3, n),
+                                                             candidate("b", 2 * dx_mm * 1e-3, n)], ctx)]
+    assert (G[1] - G[0]) / G[0] > 0.1, G
+
+
+def test_g_strictly_increasing_over_0_01_to_5_mm_in_one_comparison():
+    nominal = peg_path(1.0)
+    n = len(nominal)
+    dx = np.geomspace(0.01e-3, 5e-3, 25)
+    ctx = EvaluationContext(task="t", clearance_m=2e-4)
+    G = np.array([s.score for s in AifEvaluator().evaluate(nominal, [candidate(f"r{i}", d, n)
+                                                                      for i, d in enumerate(dx)], ctx)])
+    assert np.all(np.diff(G) > 0), G
 
 
 def test_configuration_model_dx_along_the_path():
@@ -163,7 +218,8 @@ def test_details_arrays():
     d = ev.details(nominal, cands)
     scores = ev.evaluate(nominal, cands)
     R, P, W, L = d.G.shape
-    assert (R, P) == (3, 2) and d.mask.shape == (W, L) and d.belief.shape == (R, P, W, L + 1, 10, 10)
+    N = d.state_cells
+    assert (R, P) == (3, 2) and d.mask.shape == (W, L) and d.belief.shape == (R, P, W, L + 1, N, N)
     np.testing.assert_allclose(d.G_total, [s.score for s in scores], rtol=1e-12)
     np.testing.assert_allclose(d.G.sum(axis=(1, 2, 3)), d.G_total, rtol=1e-12)
     np.testing.assert_allclose(d.G_step.sum(axis=(1, 2)), d.G_total, rtol=1e-12)
@@ -175,13 +231,13 @@ def test_details_arrays():
     # the geometry maps cells back to the world: each window's first nominal point lies in its grid
     for p in range(2):
         for w in (0, W // 2, W - 1):
-            centres = d.cell_centres_world(p, w)  # (10, 10, 3)
+            centres = d.cell_centres_world(p, w)  # (N, N, 3)
             pt = d.nominal_sub_world_m[d.point_index[w, 0]]
             u, v = d.plane_axes_world[p]
             rel = pt - d.window_origin_world_m[p, w]
             iu, iv = int(rel @ u // d.cell_size_m), int(rel @ v // d.cell_size_m)
             for x in (rel @ u, rel @ v):  # at least half a cell of margin
-                assert 0.5 * d.cell_size_m - 1e-12 <= x <= 9.5 * d.cell_size_m + 1e-12
+                assert 0.5 * d.cell_size_m - 1e-12 <= x <= (N - 0.5) * d.cell_size_m + 1e-12
             np.testing.assert_allclose((centres[iv, iu] - pt) @ u, (iu + 0.5) * d.cell_size_m - rel @ u, atol=1e-12)
     # a robot's belief concentrates on the nominal cell: the best robot most
     peak = d.belief.reshape(R, P, W, L + 1, -1).max(axis=-1)[:, :, :, 0].mean(axis=(1, 2))
@@ -192,7 +248,7 @@ def test_step_beliefs_are_the_last_sub_step_of_each_policy_step():
     nominal = peg_path(3.0)  # 3 mm steps: several sub-steps each
     d = AifEvaluator().details(nominal, paper_candidates(len(nominal)))
     sb = d.step_beliefs()
-    assert sb.shape == (3, 2, len(nominal) - 1, 10, 10)
+    assert sb.shape == (3, 2, len(nominal) - 1, d.state_cells, d.state_cells)
     np.testing.assert_allclose(sb.sum(axis=(-1, -2)), 1.0, rtol=1e-12)
     k = 4
     w, l = [int(x[-1]) for x in np.nonzero(d.policy_step == k)]  # last sub-step of step k
@@ -274,6 +330,8 @@ def test_bad_options_are_config_errors():
         AifEvaluator(obs_cells=12)
     with pytest.raises(ConfigError, match="cell_size_m"):
         AifEvaluator(cell_size_m=0)
+    with pytest.raises(ConfigError, match="preference_cost_nats"):
+        AifEvaluator(preference_cost_nats=-1.0)
 
 
 @pytest.mark.parametrize("cells", [(10, 7), (10, 8), (12, 9), (6, 4)])

@@ -210,12 +210,21 @@ def test_engine_equals_dense_grid_model(mode, noise):
 
     # risk + ambiguity: the per-axis sums equal the grid values with C = c_u ⊗ c_v
     obs_nom = rng.integers(0, m, (2, L))
-    ne, hit, amb_ax = efe.step_efe(s, Au, obs_nom)
-    risk, amb = efe.plane_efe((ne[0], hit[0], amb_ax[0]), (ne[1], hit[1], amb_ax[1]), m)
+    ne, hit, amb_ax, dist = efe.step_efe(s, Au, obs_nom)
+    parts = [(ne[k], hit[k], amb_ax[k], dist[k]) for k in (0, 1)]
+    risk, amb = efe.plane_efe(parts[0], parts[1], m)
     for t in range(L):
         G, r, a = efe.efe(A, s_dense[t], efe.preference_log_grid(obs_nom[0, t], obs_nom[1, t], m))
         np.testing.assert_allclose(risk[t], r, rtol=1e-11, atol=1e-12)
         np.testing.assert_allclose(amb[t], a, rtol=1e-11, atol=1e-12)
+    # the finite distance cost (the default C): the factorized risk equals the dense KL with C = c_u ⊗ c_v
+    for lam in (4.0, 16.0):
+        risk_d, _ = efe.plane_efe(parts[0], parts[1], m, lam, obs_nom[0], obs_nom[1])
+        for t in range(L):
+            ln_C = efe.distance_preference_log(obs_nom[0, t], obs_nom[1, t], m, lam)
+            np.testing.assert_allclose(np.exp(ln_C).sum(), 1.0, rtol=1e-12)
+            q = efe.expected_obs(A, s_dense[t])
+            np.testing.assert_allclose(risk_d[t], (q * (efe.safe_log(q) - ln_C)).sum(), rtol=1e-10, atol=1e-10)
 
 
 def test_engine_varying_width_matches_constant_width_branch():

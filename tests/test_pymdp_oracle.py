@@ -18,6 +18,9 @@ from pymdp import control, maths, utils  # noqa: E402
 from aif_paths import paper_candidates, peg_path  # noqa: E402
 from agile_aif import efe  # noqa: E402
 from agile_aif.evaluator import AifEvaluator  # noqa: E402
+from agile_core.interfaces import EvaluationContext  # noqa: E402
+from scipy.special import log_softmax  # noqa: E402
+from scipy.stats import norm  # noqa: E402
 
 
 def pymdp_G(A: np.ndarray, qs_list: list[np.ndarray], C: np.ndarray) -> float:
@@ -94,20 +97,94 @@ def _paths():
     return out
 
 
+def _oracle_B(shift: int, sigma_cells: float, n: int) -> np.ndarray:
+    """(n, n) 1-D transition written from scipy.stats: column i is N(i + shift, σ²) over the cells, edges absorb."""
+    edges = np.arange(1, n) - 0.5  # interior cell edges relative to a unit source at cell 0's centre
+    B = np.empty((n, n))
+    for i in range(n):
+        cdf = norm.cdf(edges, loc=i + shift, scale=sigma_cells)
+        B[:, i] = np.diff(np.concatenate([[0.0], cdf, [1.0]]))
+    return B
+
+
+def _oracle_A(n: int, m: int) -> np.ndarray:
+    """(m, n) overlap of n state cells with m observation cells over the same interval."""
+    A = np.zeros((m, n))
+    for i in range(n):
+        lo, hi = i / n, (i + 1) / n
+        for o in range(m):
+            A[o, i] = max(0.0, min(hi, (o + 1) / m) - max(lo, o / m)) * n
+    return A
+
+
+@pytest.mark.parametrize("nominal", _paths())
+@pytest.mark.parametrize("robot", [0, 2])
+def test_default_mode_window_against_an_independent_oracle(nominal, robot):
+    """The default evaluator (paper mode, constant noise, task grid, distance preference) on the longest window
+    of a real path, against a model built here from scipy.stats (B, D), dense kron'd 2-D grids, pymdp's softmax
+    for eq. 7-8's σ(½ ln ·), pymdp's get_expected_states / get_expected_obs / calc_expected_utility /
+    calc_states_info_gain for G. Only the window geometry (cells of the nominal path) comes from our code."""
+    cands = paper_candidates(len(nominal))
+    ev = AifEvaluator()  # the defaults
+    assert (ev.mode, ev.noise) == ("paper", "constant")
+    ctx = EvaluationContext(task="t", clearance_m=2e-4)
+    d = ev.details(nominal, cands, context=ctx)
+    grid = ev.last_grid
+    win = ev.windows(nominal.positions_m, grid)
+    w = int(np.argmax(win.length))
+    L = int(win.length[w])
+    n, m, c = grid.state_cells, grid.obs_cells, grid.cell_size_m
+    lam = ev.preference_cost_nats
+    sigma = np.sqrt((cands[robot].dx_m[0] / c) ** 2 + 1.0 / 12.0)  # Δx in cells plus one cell's quantization
+    steps = np.flatnonzero(win.window_of == w)
+    A1 = _oracle_A(n, m)
+    A = np.kron(A1, A1)  # index v * n + u
+    for p, (du, dv) in enumerate([(1, 2), (0, 2)]):
+        start = win.cell_start[:, w]
+        # eq. 7: D a Gaussian round the (nominal) start cell, o_1 its observation cell
+        D = np.kron(_oracle_B(0, sigma, n)[:, start[dv]], _oracle_B(0, sigma, n)[:, start[du]])
+        o1 = np.zeros(m * m)
+        rel = win.coords_m[win.start[w]] - win.lo_m[:, w]
+        ob = np.floor(rel / (c * n / m)).astype(int)
+        o1[ob[dv] * m + ob[du]] = 1.0
+        s1 = maths.softmax(0.5 * (np.log(D + 1e-300) + np.log(A.T @ o1 + 1e-300)))
+        np.testing.assert_allclose(d.belief[robot, p, w, 0].ravel(), s1, atol=1e-10)
+        # eq. 8, constant noise: each step blurs s_1 carried along the nominal shift from the window start
+        qs = []
+        for t in steps:
+            tot = win.cell_to[:, t] - start
+            Bt = np.kron(_oracle_B(int(tot[dv]), sigma, n), _oracle_B(int(tot[du]), sigma, n))
+            pred = control.get_expected_states(utils.to_obj_array(s1), obj(Bt[:, :, None]), np.zeros((1, 1)))[0][0]
+            qs.append(maths.softmax(0.5 * np.log(pred + 1e-300)))
+        ours = d.belief[robot, p, w, 1 : L + 1].reshape(L, n * n)
+        np.testing.assert_allclose(np.stack(qs), ours, atol=1e-9)
+        # G with C ∝ exp(−λ (|Δu| + |Δv|)) round each step's nominal observation cell, as raw log-preferences
+        o = np.arange(m)
+        C_raw = np.stack([-lam * (np.abs(o - win.obs_to[dv, t])[:, None] + np.abs(o - win.obs_to[du, t])[None, :]).ravel()
+                          for t in steps], axis=1)
+        # pymdp's calc_expected_utility floors softmax(C) at 1e-16 (e^-36.8), which a cost of λ = 16 nats per cell
+        # reaches 3 cells out: the utility is taken with scipy's exact log_softmax, the info gain from pymdp.
+        qo = control.get_expected_obs([utils.to_obj_array(q) for q in qs], utils.to_obj_array(A))
+        utility = sum(float(q[0] @ log_softmax(C_raw[:, k])) for k, q in enumerate(qo))
+        G_pymdp = -(utility + control.calc_states_info_gain(utils.to_obj_array(A), [utils.to_obj_array(q) for q in qs]))
+        np.testing.assert_allclose(d.G[robot, p, w, :L].sum(), G_pymdp, rtol=1e-6)
+
+
 @pytest.mark.parametrize("nominal", _paths())
 @pytest.mark.parametrize("noise", ["accumulating", "constant"])
 @pytest.mark.parametrize("robot", [0, 2])
 def test_real_window_rollout_and_G_against_pymdp(nominal, noise, robot):
-    """A real window of a real path, exact mode: pymdp rolls the same B forward and scores the same G."""
+    """The paper's fixed grid (cell_size_m=0.16 mm, one-hot C), exact mode: pymdp rolls our B forward."""
     cands = paper_candidates(len(nominal))
-    ev = AifEvaluator(mode="exact", noise=noise)
+    ev = AifEvaluator(mode="exact", noise=noise, cell_size_m=1.6e-4, preference_cost_nats=None)
     d = ev.details(nominal, cands)
-    win = ev.windows(nominal.positions_m)
+    grid = ev.last_grid
+    win = ev.windows(nominal.positions_m, grid)
     w = int(np.argmax(win.length))  # the longest window
     L = int(win.length[w])
-    n, m = ev.state_cells, ev.obs_cells
+    n, m = grid.state_cells, grid.obs_cells
     dims = [(1, 2), (0, 2)]
-    dx_c = cands[robot].dx_m[0] / ev.cell_size_m
+    dx_c = cands[robot].dx_m[0] / grid.cell_size_m
     steps = np.flatnonzero(win.window_of == w)
 
     def B(du, dv, kind, t):

@@ -24,7 +24,7 @@ def test_given_threshold_rejects_and_names_step_window_plane():
     nominal = peg_path(1.0)
     cands = paper_candidates(len(nominal))
     aif = AifEvaluator()
-    d = aif.details(nominal, cands, beliefs=False)
+    d = aif.details(nominal, cands, beliefs=False, context=CTX)
     worst = d.G.max(axis=(1, 2, 3))  # (3,) worst per-step G of each robot
     thr = 0.5 * (worst[1] + worst[2])  # between UR5e and iiwa
     scores = ThresholdEvaluator(threshold=thr, inner=aif).evaluate(nominal, cands, CTX)
@@ -60,8 +60,35 @@ def test_calibrated_from_a_displacement_limit():
         ev = ThresholdEvaluator(dx_limit_m=limit_mm * 1e-3, inner=AifEvaluator())
         assert [s.feasible for s in ev.evaluate(nominal, cands, CTX)] == feasible, limit_mm
     thr = ThresholdEvaluator(dx_limit_m=0.15e-3, inner=AifEvaluator()).calibrated_threshold(nominal, CTX)
-    ref = AifEvaluator().details(nominal, [candidate("ref", 0.15e-3, len(nominal))], beliefs=False)
+    ref = AifEvaluator().details(nominal, [candidate("ref", 0.15e-3, len(nominal))], beliefs=False, context=CTX)
     assert thr == pytest.approx(ref.G.max())
+
+
+@pytest.mark.parametrize("mode,noise", [("paper", "constant"), ("exact", "constant"), ("paper", "accumulating"),
+                                        ("exact", "accumulating")])
+def test_never_rejects_a_robot_whose_every_deviation_is_below_the_reference(mode, noise):
+    """Sweep: robots with random per-point Δx below the limit pass, with one point above it they are rejected."""
+    nominal = peg_path(1.0)
+    n = len(nominal)
+    rng = np.random.default_rng(7)
+    for limit_mm in (0.01, 0.05, 0.2, 1.0, 5.0):
+        limit = limit_mm * 1e-3
+        below = [candidate(f"b{i}", limit * rng.uniform(0.05, 0.999, n), n) for i in range(6)]
+        below.append(candidate("equal", limit, n))  # equal to the reference is not worse
+        ev = ThresholdEvaluator(dx_limit_m=limit, inner=AifEvaluator(mode=mode, noise=noise))
+        scores = ev.evaluate(nominal, below, CTX)
+        assert all(s.feasible for s in scores), (limit_mm, [s.reasons for s in scores if not s.feasible])
+        above = []
+        for i in range(4):
+            dx = limit * rng.uniform(0.05, 0.95, n)
+            k = int(rng.integers(1, n - 8))
+            dx[k : k + 8] = limit * rng.uniform(1.5, 3.0)  # worse than the reference on a stretch of the path
+            above.append(candidate(f"a{i}", dx, n))
+        scores = ev.evaluate(nominal, above, CTX)
+        assert not any(s.feasible for s in scores), limit_mm
+        for s, c in zip(scores, above):
+            step = s.breakdown["first_violation"]["step"]
+            assert c.dx_m[step] > limit or c.dx_m[step + 1] > limit  # rejected where its Δx is above the limit
 
 
 def test_default_limit_is_the_task_clearance():
@@ -81,7 +108,7 @@ def test_wraps_the_baseline_in_mm():
     nominal = peg_path(1.0)
     scores = ThresholdEvaluator(threshold=0.12, inner=BaselineEvaluator()).evaluate(nominal, paper_candidates(len(nominal)), CTX)
     assert [s.feasible for s in scores] == [True, True, False]
-    assert "displacement_mm 0.1875 exceeds the threshold 0.12 at step 0 (window 0, path)" in scores[2].reasons[-1]
+    assert "displacement_mm 0.1875 exceeds the threshold 0.12 at step 0 (window 0, path; given)" in scores[2].reasons[-1]
 
 
 def test_through_the_registry_with_inner_options():
@@ -123,7 +150,7 @@ def test_scores_and_steps_equal_the_separate_calls():
     nominal = peg_path(1.0)
     cands = paper_candidates(len(nominal))
     for ev in (AifEvaluator(), BaselineEvaluator()):
-        scores, steps = ev.scores_and_steps(nominal, cands)
+        scores, steps = ev.scores_and_steps(nominal, cands, CTX)
         assert [s.model_dump() for s in scores] == [s.model_dump() for s in ev.evaluate(nominal, cands, CTX)]
-        for a, b in zip(steps.values, ev.step_scores(nominal, cands).values):
+        for a, b in zip(steps.values, ev.step_scores(nominal, cands, CTX).values):
             np.testing.assert_array_equal(a, b)

@@ -8,10 +8,11 @@ reason naming the step, window and plane. The limit is either a given number
 ``aif``) or, by default, a *reference robot* (``dx_limit_m=``, default the
 task's diametral clearance): a twin of each candidate on the same realized
 path with ``Δx = dx_limit_m`` at every point, scored in the same call (same
-grid). A robot is rejected only at a step where its own value exceeds its
-twin's at that step, so — per-step G being increasing in the step's Δx on a
-shared path and grid — a robot whose every Δx is below the limit is never
-rejected (``tests/test_threshold.py`` sweeps it). See docs/evaluators.md.
+grid). A robot is rejected only at a step where its Δx exceeds the limit and
+its value exceeds its twin's at that step, so a robot whose every Δx is below
+the limit is never rejected, by construction (per-step G alone is not
+monotone in Δx where a nominal point sits on a cell edge);
+``tests/test_threshold.py`` sweeps it. See docs/evaluators.md.
 """
 
 from __future__ import annotations
@@ -158,6 +159,7 @@ class ThresholdEvaluator:
         scores = inner.evaluate(nominal_world, candidates, context)
         limits, steps, source = self._limits(nominal_world, candidates, context)
         out: list[Score] = []
+        cands_dx = [c.dx_m for c in candidates]
         for sc, vals, lim in zip(scores, steps.values, limits):
             extra = {"threshold_source": source, "quantity": steps.quantity}
             if lim is not None:
@@ -167,6 +169,13 @@ class ThresholdEvaluator:
                 continue
             # Relative slack of 1e-9: the twin and the robot share path and grid, so equal Δx gives equal G.
             over = vals > lim + 1e-9 * np.abs(lim)  # (n_planes, n_steps)
+            if self.threshold is None:
+                # Only where the robot is worse than the reference in Δx (at either end of the policy step): per-step
+                # G alone is not monotone where a nominal point sits on a cell edge (a sharper belief has less
+                # entropy for the same miss), so this guard makes "never rejects a robot nowhere worse" exact.
+                dx = np.asarray(cands_dx[len(out)], dtype=float)
+                worse = np.maximum(dx[steps.policy_step], dx[steps.policy_step + 1]) > self.dx_limit_for(context)
+                over &= worse[None, :]
             extra["max_step_value"] = float(vals.max())
             extra["steps_over"] = int(over.any(axis=0).sum())
             if not over.any():
