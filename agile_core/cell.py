@@ -154,7 +154,7 @@ class Cell:
             raise AgileError(f"task '{task.name}', Δx model '{realization}': {exc}") from None
         candidates = [
             Candidate(spec=r.spec, path=p, dx_m=np.asarray(d.dx_m, dtype=float), feasible=p.feasible,
-                      reasons=list(p.reasons))
+                      reasons=list(p.reasons) + ([d.sources["note"]] if "note" in d.sources else []))
             for r, p, d in zip(self.robots, paths, real)
         ]
         samples = outcome_samples([r.spec.name for r in self.robots], real, realization)

@@ -56,6 +56,7 @@ the best outcome (:func:`best_outcome_probability`).
 from __future__ import annotations
 
 import zlib
+from functools import lru_cache
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -206,13 +207,22 @@ def friction_force_n(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions:
     return (np.abs(qdot) @ np.asarray(frictionloss_nm, dtype=float)).mean(axis=1)
 
 
-def joint_frictionloss_nm(spec, robot_model) -> np.ndarray:
-    """(dof,) joint friction losses: the robot model's (e.g. robosuite's MJCF), else the YAML's, else an error."""
+NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_frictionloss_nm(), YAML without "
+                    "'joint_frictionloss_nm: [...]' N·m per joint): the physical Δx counts no friction tracking error")
+
+
+def joint_frictionloss_nm(spec, robot_model, required: bool = True) -> np.ndarray | None:
+    """(dof,) joint friction losses: the robot model's (e.g. robosuite's MJCF), else the YAML's.
+
+    Neither: a ValueError naming the field, or None when ``required`` is False (the caller reports the fallback).
+    """
     get = getattr(robot_model, "joint_frictionloss_nm", None)
     if callable(get):
         f = np.asarray(get(), dtype=float)
     elif getattr(spec, "joint_frictionloss_nm", None) is not None:
         f = np.asarray(spec.joint_frictionloss_nm, dtype=float)
+    elif not required:
+        return None
     else:
         raise ValueError(
             f"robot '{spec.name}' ({spec.model}): the physical deviation model needs its joint friction; its robot "
@@ -306,9 +316,15 @@ def realize_details(
             d = motion_directions(path.T_world_object[:, :3, 3], path.T_world_flange[:, :3, 2])
         J = np.stack([rm.jacobian_world(qk) for qk in path.q])  # (n, 6, dof)
         if model == "physical":
-            J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
-            F_f = friction_force_n(J_tip, joint_frictionloss_nm(spec, rm), lateral_basis(d))
-            out.append(physical_realization(k[i], x[i], localization_m, 0.5 * clearance_m, F_f, k_ref))
+            f = joint_frictionloss_nm(spec, rm, required=False)
+            if f is None:  # the documented fallback: no friction term, said in the robot's reasons
+                r = physical_realization(k[i], x[i], localization_m, 0.5 * clearance_m, np.zeros(n), k_ref)
+                r.sources["note"] = NO_FRICTION_NOTE
+            else:
+                J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
+                r = physical_realization(k[i], x[i], localization_m, 0.5 * clearance_m,
+                                         friction_force_n(J_tip, f, lateral_basis(d)), k_ref)
+            out.append(r)
             continue
         T_ref = rm.fk(rm.q_home)
         joint = calibrate_joint_model(rm.jacobian_world(rm.q_home)[:3], T_ref[:3, 2], k[i], x[i])
@@ -347,6 +363,14 @@ def realize(
 
 def _robot_rng(name: str) -> np.random.Generator:
     return np.random.default_rng([OUTCOME_SEED, zlib.crc32(name.encode())])
+
+
+@lru_cache(maxsize=256)
+def _unit_rayleigh(name: str) -> np.ndarray:
+    """(S,) |z| of one robot's own 2-D standard normal draws (read-only, cached per name)."""
+    r = np.linalg.norm(_robot_rng(name).standard_normal((N_OUTCOME_SAMPLES, 2)), axis=1)
+    r.flags.writeable = False
+    return r
 
 
 def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], model: str,
@@ -433,7 +457,6 @@ def probability_of_best(names: Sequence[str], scores: np.ndarray, dx_last_m: np.
     if samples is not None and all(n in samples for n in names):
         X, tie = np.stack([np.asarray(samples[n], dtype=float) for n in names]), TIE_N
     else:
-        X = np.stack([float(d) * np.linalg.norm(_robot_rng(n).standard_normal((N_OUTCOME_SAMPLES, 2)), axis=1)
-                      for n, d in zip(names, dx_last_m)])
+        X = np.stack([float(d) * _unit_rayleigh(n) for n, d in zip(names, dx_last_m)])
         tie = 0.0
     return order_consistent(best_outcome_probability(X, tie), np.asarray(scores, dtype=float))

@@ -3,12 +3,13 @@
 Both sides evaluate 3 robots (the paper's Panda, UR5e, iiwa: Δx 0.075, 0.1,
 0.1875 mm) on one 200-step synthetic peg-in-hole path (40 mm approach, 20 mm
 insertion, lateral wiggle), both projection planes, all windows, in the
-default model (eq. 7/8 'paper' mode, constant noise, 10×10 state / 8×8
-observation cells of 0.16 / 0.2 mm). The peer shares our discretization (windows,
-cells) and rolls the dense 100-state grid forward with numpy (kron'd B and A),
-then calls ``control.get_expected_obs``, ``control.calc_expected_utility`` and
-``control.calc_states_info_gain`` per robot, plane and step, which is how a
-pymdp user would get the same numbers; the run checks that both totals agree.
+default model (eq. 7/8 'paper' mode, constant noise, the task grid for a 0.2 mm
+clearance, the distance preference). The peer shares our discretization (windows,
+cells) and rolls the dense N²-state grid forward with numpy (kron'd B and A),
+then calls ``control.get_expected_obs`` and ``control.calc_states_info_gain``
+per robot, plane and step (the utility with scipy's exact ``log_softmax``:
+pymdp's floors C at 1e-16), which is how a pymdp user would get the same
+numbers; the run checks that both totals agree.
 
 "ours" is the median wall time of ``AifEvaluator.evaluate`` including the
 discretization of the path (cache cleared each call); the warm number (path
@@ -28,12 +29,13 @@ import numpy as np
 from agile_aif import efe
 from agile_aif.discretize import PLANE_COORDS
 from agile_aif.evaluator import AifEvaluator
-from agile_core.interfaces import Candidate, NominalPath
+from agile_core.interfaces import Candidate, EvaluationContext, NominalPath
 from agile_core.deviation import force_normalized_dx_m
 from agile_core.robot_spec import RobotSpec
 from timing import median_time
 
 PAPER = {"panda": (1500.0, 0.10), "ur5e": (2000.0, 0.10), "iiwa": (2500.0, 0.15)}
+CTX = EvaluationContext(task="bench_peg", clearance_m=0.2e-3)  # the shipped tasks' diametral clearance
 
 
 def peg_path(n_steps: int) -> NominalPath:
@@ -67,24 +69,33 @@ def run_ours(ev: AifEvaluator, nominal: NominalPath, cands: list[Candidate], col
     def f():
         if cold:
             ev._cache.clear()
-        return ev.evaluate(nominal, cands)
+        return ev.evaluate(nominal, cands, CTX)
 
     return f
 
 
 def pymdp_G(ev: AifEvaluator, nominal: NominalPath, cands: list[Candidate]) -> np.ndarray:
-    """The same G, per robot, with pymdp's functions (paper mode, constant noise)."""
-    from pymdp import control, utils
+    """The same G, per robot, with pymdp's functions (the default: paper mode, constant noise, task grid).
 
-    win = ev.windows(nominal.positions_m)
-    n, m, c = ev.state_cells, ev.obs_cells, ev.cell_size_m
+    pymdp floors softmax(C) at 1e-16, which the distance preference's far cells are below: the utility is taken
+    with scipy's exact log_softmax; rollout, expected observations and info gain are pymdp's.
+    """
+    from pymdp import control, utils
+    from scipy.special import log_softmax
+
+    ev.evaluate(nominal, cands, CTX)
+    grid = ev.last_grid
+    win = ev.windows(nominal.positions_m, grid)
+    n, m, c = grid.state_cells, grid.obs_cells, grid.cell_size_m
+    lam = ev.preference_cost_nats
+    o_ax = np.arange(m)
     A1 = efe.overlap_matrix(n, m)
     A_obj = utils.to_obj_array(np.kron(A1, A1))
     coords = win.axes.coords(nominal.positions_m)  # the nominal is every robot's realized path here
     rel = coords[win.seg_index] + win.seg_frac[:, None] * (coords[win.seg_index + 1] - coords[win.seg_index])
     totals = np.zeros(len(cands))
     for r, cand in enumerate(cands):
-        sig = cand.dx_m[0] / c
+        sig = np.sqrt((cand.dx_m[0] / c) ** 2 + 1.0 / 12.0)  # Δx in cells + one cell's quantization
         for p, (du, dv) in enumerate(PLANE_COORDS):
             for w in range(win.n_windows):
                 st = win.start[w]
@@ -107,9 +118,11 @@ def pymdp_G(ev: AifEvaluator, nominal: NominalPath, cands: list[Candidate]) -> n
                         efe.transition_matrices(np.array(tot[0]), np.array(sig), n),
                     )
                     qs.append(utils.to_obj_array(efe.paper_step(B, s1)))  # eq. 8, constant noise
-                    C[:, k] = np.log((np.arange(m * m) == win.obs_to[dv, t] * m + win.obs_to[du, t]) + efe.EPS)
+                    C[:, k] = -lam * (np.abs(o_ax - win.obs_to[dv, t])[:, None]
+                                      + np.abs(o_ax - win.obs_to[du, t])[None, :]).ravel()
                 qo = control.get_expected_obs(qs, A_obj)
-                neg = control.calc_expected_utility(qo, utils.to_obj_array(C)) + control.calc_states_info_gain(A_obj, qs)
+                utility = sum(float(q[0] @ log_softmax(C[:, k])) for k, q in enumerate(qo))
+                neg = utility + control.calc_states_info_gain(A_obj, qs)
                 totals[r] += -neg
     return totals
 
@@ -125,13 +138,14 @@ def main() -> None:
     ev = AifEvaluator()
     t_cold = median_time(run_ours(ev, nominal, cands, cold=True), args.repeats, number=20)
     t_warm = median_time(run_ours(ev, nominal, cands, cold=False), args.repeats, number=20)
-    G_ours = np.array([s.score for s in ev.evaluate(nominal, cands)])
+    G_ours = np.array([s.score for s in ev.evaluate(nominal, cands, CTX)])
     t0 = time.perf_counter()
     G_peer = pymdp_G(ev, nominal, cands)
     first = time.perf_counter() - t0
     t_peer = statistics.median([first] + [median_time(lambda: pymdp_G(ev, nominal, cands), 1) for _ in range(args.peer_repeats - 1)])
     rel_err = float(np.max(np.abs(G_ours - G_peer) / np.abs(G_peer)))
-    win = ev.windows(nominal.positions_m)
+    grid = ev.last_grid
+    win = ev.windows(nominal.positions_m, grid)
     print(f"3 robots x {len(nominal) - 1} steps ({win.n_steps} sub-steps, {win.n_windows} windows, 2 planes)")
     print(f"  ours  cold {t_cold * 1e3:8.3f} ms   warm {t_warm * 1e3:8.3f} ms   G = {np.round(G_ours, 3).tolist()}")
     print(f"  pymdp      {t_peer * 1e3:8.1f} ms                    G = {np.round(G_peer, 3).tolist()}")
@@ -149,7 +163,7 @@ def main() -> None:
         num = 5 if robots * steps <= 3000 else 1
         tc = median_time(run_ours(ev, nom, cs, cold=True), reps, number=num)
         ta = median_time(run_ours(ev_acc, nom, cs, cold=True), reps, number=num)
-        w = ev.windows(nom.positions_m)
+        w = ev.windows(nom.positions_m, ev.last_grid)
         print(f"{steps:>6} {robots:>6} {w.n_steps:>9} {w.n_windows:>7} {tc * 1e3:>9.3f} {ta * 1e3:>9.3f}")
 
     print(json.dumps({
@@ -160,8 +174,9 @@ def main() -> None:
         "ratio": round(t_peer / t_cold, 1),
         "better": "lower",
         "notes": (
-            f"paper mode, constant noise, 10x10 state cells of 0.16 mm, 8x8 obs cells of 0.2 mm, {win.n_windows} windows; ours includes the "
-            f"path discretization (warm {t_warm * 1e3:.3f} ms); peer = dense 100-state numpy rollout + "
+            f"default: paper mode, constant noise, task grid {grid.state_cells}x{grid.state_cells} state cells of "
+            f"{grid.cell_size_m * 1e3:.3g} mm, {grid.obs_cells}x{grid.obs_cells} obs cells, {win.n_windows} windows; ours includes the "
+            f"path discretization (warm {t_warm * 1e3:.3f} ms); peer = dense N²-state numpy rollout + "
             f"pymdp.control get_expected_obs/calc_expected_utility/calc_states_info_gain per robot, plane and "
             f"window; totals agree to {rel_err:.1e} relative"
         ),

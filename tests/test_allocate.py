@@ -35,16 +35,39 @@ def cell():
 
 @pytest.mark.parametrize("task", TASKS)
 def test_paper_robots_choose_panda(cell, task):
-    report = cell.run(task).report
+    """The paper's model (``--realization paper``, eqs. 4-6, no localization) reproduces Fig. 8."""
+    report = cell.run(task, realization="paper").report
     assert report.chosen == "panda", report.model_dump()
+    assert report.realization == "paper" and report.localization_mm == 0.0
     by = {r.name: r for r in report.robots}
     assert set(by) == set(PAPER_ROBOTS)
     assert all(r.feasible for r in report.robots), [r.reasons for r in report.robots]
-    # The paper's ranking, Fig. 8: Panda < UR5e < iiwa in G, and σ(−G) sums to 1.
+    # The paper's ranking, Fig. 8: Panda < UR5e < iiwa in G; P(best) sums to 1 and follows it.
     assert by["panda"].score < by["ur5e"].score < by["iiwa"].score
     assert sum(r.probability for r in report.robots) == pytest.approx(1.0)
+    assert by["panda"].probability > by["ur5e"].probability > by["iiwa"].probability
     assert by["panda"].dx_mm == pytest.approx(0.075)
     assert by["iiwa"].dx_mm == pytest.approx(0.1875)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_physical_default_counts_every_error_source(cell, task):
+    """Default model: Δx is the expected hold force over k_ref from localization, repeatability and joint
+    friction, so it is far above the paper's repeatability-only Δx, and the stiff, high-friction iiwa is last."""
+    report = cell.run(task).report
+    assert report.realization == "physical" and report.localization_mm == pytest.approx(0.3)
+    by = {r.name: r for r in report.robots}
+    assert by["iiwa"].score > max(by["panda"].score, by["ur5e"].score)
+    assert all(0.2 < r.dx_mm < 0.5 for r in report.robots), [r.dx_mm for r in report.robots]
+    p = {r.name: r.probability for r in report.robots}
+    assert sum(p.values()) == pytest.approx(1.0)
+    order = sorted(report.robots, key=lambda r: r.score)
+    assert all(a.probability >= b.probability for a, b in zip(order, order[1:]))
+    assert report.chosen == order[0].name
+    # one source of truth: the cell's localization error is the physics check's default
+    from agile_physics.simulate import PhysicsOptions
+
+    assert PhysicsOptions().localization_mm == Cell().localization_mm == report.localization_mm
 
 
 def _panda_base(cell):
@@ -65,7 +88,7 @@ def test_unreachable_robot_is_excluded_with_its_reason(tmp_path):
     (tmp_path / "far.yaml").write_text(
         ROBOT.format(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
     )
-    report = allocate("peg_in_hole", robots_dir=[tmp_path])
+    report = allocate("peg_in_hole", robots_dir=[tmp_path], realization="paper")
     far = next(r for r in report.robots if r.name == "far_panda")
     assert not far.feasible and far.score is None and far.probability is None
     assert far.reasons and any("step" in reason for reason in far.reasons)
@@ -84,7 +107,7 @@ def test_no_robot_can_do_it_reports_null_and_every_reason(tmp_path, cli):
 
 
 def test_json_schema_one_and_many(cli):
-    one = json.loads(cli("allocate", "peg_in_hole", "--json").stdout)
+    one = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--json").stdout)
     assert {"task", "evaluator", "chosen", "robots"} <= set(one)
     assert one["task"] == "peg_in_hole" and one["evaluator"] == "aif" and one["chosen"] == "panda"
     for r in one["robots"]:
@@ -94,27 +117,30 @@ def test_json_schema_one_and_many(cli):
 
 
 def test_table_marks_the_chosen_robot(cli):
-    result = cli("allocate", "screwing")
+    result = cli("allocate", "screwing", "--realization", "paper")
     assert result.exit_code == 0, result.output
     assert "★panda" in result.stdout and "screwing: chosen panda" in result.stdout
 
 
 @pytest.mark.parametrize("evaluator", ["baseline", "threshold"])
 def test_other_evaluators_allocate(cli, evaluator):
-    data = json.loads(cli("allocate", "peg_in_hole", "--evaluator", evaluator, "--json").stdout)
+    data = json.loads(cli("allocate", "peg_in_hole", "--evaluator", evaluator, "--realization", "paper",
+                          "--json").stdout)
     assert data["evaluator"] == evaluator
-    assert data["chosen"] in PAPER_ROBOTS
+    feasible = [r for r in data["robots"] if r["feasible"]]
+    assert data["chosen"] == min(feasible, key=lambda r: r["score"])["name"] == "panda"  # the paper's Δx order
 
 
 def test_assign_spreads_tasks_over_robots(cli):
-    result = cli("allocate", *TASKS, "--assign", "--json")
+    result = cli("allocate", *TASKS, "--assign", "--realization", "paper", "--json")
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     robots = [e["robot"] for e in data["plan"]]
     assert len(set(robots)) == 3  # capacity 1: three tasks, three different robots
     assert all(e["individual_best"] == "panda" for e in data["plan"])
     assert data["total_score"] >= data["individual_total_score"]
-    data2 = json.loads(cli("allocate", *TASKS, "--assign", "--capacity", "3", "--json").stdout)
+    data2 = json.loads(cli("allocate", *TASKS, "--assign", "--capacity", "3", "--realization", "paper",
+                           "--json").stdout)
     assert [e["robot"] for e in data2["plan"]] == ["panda"] * 3
     assert data2["total_score"] == pytest.approx(data2["individual_total_score"])
 
@@ -173,7 +199,8 @@ def test_recording_verifies_and_has_the_entities(tmp_path, cli):
 
 def test_policy_option_rolls_out_the_given_policy(cli):
     policy = Path(default_registry().task("peg_in_hole").data_dir) / "policy.pt"
-    data = json.loads(cli("allocate", "peg_in_hole", "--policy", str(policy), "--json").stdout)
+    data = json.loads(cli("allocate", "peg_in_hole", "--policy", str(policy), "--realization", "paper",
+                          "--json").stdout)
     assert data["chosen"] == "panda" and len(data["policy_sha256"]) == 64
     wrong = cli("allocate", "screwing", "--policy", str(policy))
     assert wrong.exit_code == 1
@@ -192,7 +219,7 @@ def test_docs_example_runs():
     example = Path(__file__).resolve().parents[1] / "docs" / "examples" / "allocate_example.py"
     out = subprocess.run([sys.executable, str(example)], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    assert "peg_in_hole -> panda" in out.stdout and "joint plan:" in out.stdout
+    assert f"peg_in_hole -> {allocate('peg_in_hole').chosen}" in out.stdout and "joint plan:" in out.stdout
 
 
 def test_demo_allocates_every_task_and_writes_recording_and_plot(tmp_path, cli):
@@ -200,17 +227,18 @@ def test_demo_allocates_every_task_and_writes_recording_and_plot(tmp_path, cli):
     assert result.exit_code == 0, result.output
     last = result.stdout.strip().splitlines()[-1]
     assert last.startswith("summary: ")
+    cell = Cell()
     for task in TASKS:
-        assert f"{task} → panda" in last
+        assert f"{task} → {cell.run(task).report.chosen}" in last
     assert (tmp_path / "demo.rrd").stat().st_size > 100_000
     assert (tmp_path / "demo.png").stat().st_size > 10_000
 
 
 def test_evaluator_options_reach_the_evaluator(cli):
     data = json.loads(cli("allocate", "peg_in_hole", "--evaluator", "threshold", "-o", "dx_limit_m=0.00015",
-                          "--json").stdout)
+                          "--realization", "paper", "--json").stdout)
     by = {r["name"]: r for r in data["robots"]}
-    assert not by["iiwa"]["feasible"] and "exceeds the threshold" in by["iiwa"]["reasons"][0]
+    assert not by["iiwa"]["feasible"] and "exceeds the reference robot's" in by["iiwa"]["reasons"][0]
     assert by["panda"]["feasible"] and by["ur5e"]["feasible"] and data["chosen"] == "panda"
     bad = cli("allocate", "peg_in_hole", "-o", "cell_sise_m=1")
     assert bad.exit_code == 1 and "unknown option(s) cell_sise_m for evaluator 'aif'" in bad.stderr

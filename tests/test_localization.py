@@ -31,10 +31,16 @@ def test_negative_localization_is_refused():
 
 
 def test_allocate_reports_it(cli):
-    data = json.loads(cli("allocate", "peg_in_hole", "--localization-mm", "0.3", "--json").stdout)
-    assert data["localization_mm"] == 0.3
-    by = {r["name"]: r for r in data["robots"]}
-    assert by["panda"]["dx_mm"] == pytest.approx(0.3) and by["iiwa"]["dx_mm"] == pytest.approx(0.5625)
-    assert data["chosen"] == "panda"
+    """The physical model (default): the cell's localization error dominates Δx; more of it, larger Δx and G."""
+    runs = {loc: json.loads(cli("allocate", "peg_in_hole", "--localization-mm", loc, "--json").stdout)
+            for loc in ("0.1", "0.3", "0.6")}
+    assert [runs[k]["localization_mm"] for k in runs] == [0.1, 0.3, 0.6]
+    for name in ("panda", "ur5e", "iiwa"):
+        dx = [next(r for r in runs[k]["robots"] if r["name"] == name)["dx_mm"] for k in runs]
+        assert dx[0] < dx[1] < dx[2], (name, dx)
+    paper = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--localization-mm", "0.6",
+                           "--json").stdout)
+    assert paper["localization_mm"] == 0.0  # the paper counts the robot's repeatability only
+    assert {r["name"]: r["dx_mm"] for r in paper["robots"]}["panda"] == pytest.approx(0.075)
     bad = cli("allocate", "peg_in_hole", "--localization-mm", "-1")
     assert bad.exit_code == 2 and "must be a finite error >= 0 mm" in bad.stderr

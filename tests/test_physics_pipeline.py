@@ -136,12 +136,75 @@ def test_cli_validate_json_side_by_side(cli, tmp_path):
     assert res.exit_code == 0, res.output
     d = json.loads(res.output)
     assert [r["robot"] for r in d["robots"]] == ["panda", "ur5e"]
-    assert d["verdict"] in ("agrees", "disagrees", "inconclusive")
-    assert isinstance(d["agrees"], bool)
     for r in d["robots"]:
         assert r["feasible"] and r["score"] is not None and r["hold_contact_force_n"] is not None
         assert {r["rank_evaluator"], r["rank_physics"]} <= {1, 2}
-    assert d["chosen"] in ("panda", "ur5e") and d["physics_best"] in ("panda", "ur5e")
+    # the report is consistent with itself: chosen = lowest score, physics best = rank 1, verdict from both
+    by = {r["robot"]: r for r in d["robots"]}
+    assert d["chosen"] == min(by, key=lambda n: by[n]["score"])
+    assert d["physics_best_tied"] == [n for n in by if by[n]["rank_physics"] == 1]
+    assert d["agrees"] == (d["chosen"] in d["physics_best_tied"]) or d["verdict"] == "inconclusive"
+    assert sum(r["probability"] for r in d["robots"]) == pytest.approx(1.0)
+    assert sum(r["win_rate"] for r in d["robots"]) == pytest.approx(1.0)
+    assert d["tv_distance"] == pytest.approx(0.5 * sum(abs(r["probability"] - r["win_rate"]) for r in d["robots"]))
+    assert d["options"]["localization_mm"] == pytest.approx(0.3) and d["options"]["realization"] == "physical"
+
+
+def _run(i, success, hold):
+    return RunResult(seed=i, status="ok", success=success, touched=True, hold_contact_force_n=hold,
+                     peak_contact_force_n=1.0, mean_contact_force_n=0.1, rms_deviation_mm=0.1)
+
+
+def test_physics_ranking_is_success_first_then_hold_force_and_win_rate_counts_runs():
+    # b presses least but fails half its runs; a succeeds always with 0.5 N; c succeeds always with 0.9 N
+    sims = [RobotSimulation("t", "a", 1500, 0.1, True, [], [_run(i, True, 0.5) for i in range(4)]),
+            RobotSimulation("t", "b", 800, 0.1, True, [], [_run(i, i % 2 == 0, 0.2) for i in range(4)]),
+            RobotSimulation("t", "c", 2500, 0.1, True, [], [_run(i, True, 0.9) for i in range(4)])]
+    v = compare("t", "aif", [Score(name=n, feasible=True, score=g, probability=p)
+                             for n, g, p in (("a", 1.0, 0.5), ("b", 2.0, 0.5), ("c", 3.0, 0.0))], sims)
+    ranks = {r["robot"]: r["rank_physics"] for r in v.rows}
+    assert ranks == {"a": 1, "c": 2, "b": 3}  # success rate first
+    assert v.physics_best == "a" and v.verdict == "agrees" and v.kendall_tau == pytest.approx(1 / 3)
+    # per run: b wins the runs it succeeds in (0.2 N), a the others
+    wr = {r["robot"]: r["win_rate"] for r in v.rows}
+    assert wr == {"a": 0.5, "b": 0.5, "c": 0.0} and v.decided_runs == 4
+    assert v.tv_distance == pytest.approx(0.0)
+
+
+def test_win_rate_splits_ties_and_skips_runs_nobody_succeeded_in():
+    sims = [RobotSimulation("t", "a", 1500, 0.1, True, [], [_run(0, True, 0.3), _run(1, False, 0.0)]),
+            RobotSimulation("t", "b", 1500, 0.1, True, [], [_run(0, True, 0.3005), _run(1, False, 0.0)])]
+    v = compare("t", "aif", [Score(name="a", feasible=True, score=1.0, probability=0.5),
+                             Score(name="b", feasible=True, score=1.0, probability=0.5)], sims)
+    assert v.decided_runs == 1 and [r["win_rate"] for r in v.rows] == [0.5, 0.5]
+
+
+@pytest.mark.slow
+def test_small_monte_carlo_the_evaluator_predicts_a_clear_stiffness_gap():
+    """A real 4-run validation: UR5e at 1000 vs 5000 N/m, otherwise the same arm, on a short peg path. The
+    physics must rank the soft one first (Hooke's law on the shared localization error), and so must the
+    default evaluator, with the larger probability, within 0.25 TV of the measured win rate."""
+    from agile_core.cell import Cell
+    from agile_physics.validate import validate
+
+    reg = default_registry()
+    task = reg.task("peg_in_hole")
+    d = tmp = None
+    import tempfile
+    from pathlib import Path
+
+    base = load_robots([], reg.model_names())["ur5e"].spec
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, k in (("ur5e_k1000", 1000), ("ur5e_k5000", 5000)):
+            spec = base.model_copy(update={"name": name, "stiffness_n_per_m": k})
+            Path(tmp, f"{name}.yaml").write_text(json.dumps(spec.model_dump(mode="json", exclude_none=True)))
+        cell = Cell(robots="ur5e_k1000,ur5e_k5000", robots_dir=[Path(tmp)])
+        d = validate(cell, "peg_in_hole", runs=4, seed=1, nominal=_short_nominal(task)).as_dict()
+    by = {r["robot"]: r for r in d["robots"]}
+    assert by["ur5e_k1000"]["hold_contact_force_n"] < by["ur5e_k5000"]["hold_contact_force_n"]
+    assert d["chosen"] == d["physics_best"] == "ur5e_k1000" and d["verdict"] == "agrees"
+    assert by["ur5e_k1000"]["probability"] > by["ur5e_k5000"]["probability"]
+    assert d["tv_distance"] <= 0.25
 
 
 def test_cli_nominal_must_exist(cli):
@@ -155,10 +218,11 @@ def test_compare_is_inconclusive_when_the_physics_does_not_separate_robots():
     sims = [_sim("a", 1500, 0.1, 0.0), _sim("b", 2000, 0.1, 0.0), _sim("c", 2500, 0.15, 0.0)]
     v = compare("t", "aif", [_score("a", 1.0), _score("b", 2.0), _score("c", 3.0)], sims)
     assert v.verdict == "inconclusive" and v.agrees is False
-    assert "same" in v.note
+    assert "ties" in v.note
 
 
 def test_compare_tie_for_best_counts_the_chosen_robot():
     sims = [_sim("a", 1500, 0.1, 0.2), _sim("b", 2000, 0.1, 0.2), _sim("c", 2500, 0.15, 0.9)]
     v = compare("t", "aif", [_score("a", 2.0), _score("b", 1.0), _score("c", 3.0)], sims)
     assert v.verdict == "agrees" and v.physics_best == "b" and v.physics_best_tied == ["a", "b"]
+    assert [r["rank_physics"] for r in v.rows] == [1, 1, 2]  # a tie shares the rank

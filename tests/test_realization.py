@@ -46,7 +46,7 @@ def test_bad_stiffness_is_an_error(bad):
 
 def test_unknown_model_is_an_error():
     spec = load_robot_file(ROBOT_YAMLS[0])
-    with pytest.raises(ValueError, match="unknown realization model 'dynamic'; available: static, configuration"):
+    with pytest.raises(ValueError, match="unknown realization model 'dynamic'; available: physical, paper, configuration"):
         realize([spec], [None], [None], model="dynamic", direction_world=np.zeros((2, 3)) + 1)
 
 
@@ -127,3 +127,81 @@ def test_motion_directions_from_positions():
     d = motion_directions(p, fallback=[1.0, 0, 0])
     np.testing.assert_allclose(d, np.tile([0, 0, -1.0], (5, 1)))
     np.testing.assert_allclose(motion_directions(np.zeros((3, 3)), [0, 1.0, 0]), np.tile([0, 1.0, 0], (3, 1)))
+
+
+# -- the physical model (default) ----------------------------------------------------------------------------
+def test_physical_dx_strictly_increases_in_every_source_from_0_01_to_5_mm():
+    from agile_core.deviation import physical_realization
+
+    sweep = np.geomspace(0.01e-3, 5e-3, 30)
+    base = dict(k_n_per_m=1500.0, repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
+                friction_force_n_=np.array([0.6]), k_ref_n_per_m=2000.0)
+    for key in ("localization_m", "repeatability_m"):
+        dx = [physical_realization(**{**base, key: v}).dx_m[0] for v in sweep]
+        assert np.all(np.diff(dx) > 0), key
+    # the friction tracking error e_f = F_f / k, swept through F_f at fixed k
+    dx = [physical_realization(**{**base, "friction_force_n_": np.array([e * 1500.0])}).dx_m[0] for e in sweep]
+    assert np.all(np.diff(dx) > 0)
+    # a 2x larger shared error gives a visibly larger hold force, at any size
+    for v in (0.01e-3, 0.1e-3, 1e-3, 2.5e-3):
+        a, b = (physical_realization(**{**base, "localization_m": x, "repeatability_m": 0.0,
+                                        "friction_force_n_": np.array([0.0])}).dx_m[0] for x in (v, 2 * v))
+        assert b > 1.5 * a
+
+
+def test_expected_interference_matches_a_monte_carlo_rayleigh():
+    from agile_core.deviation import expected_interference_m
+
+    rng = np.random.default_rng(0)
+    for sigma, c in ((0.3e-3, 0.1e-3), (0.05e-3, 0.1e-3), (1e-3, 0.0)):
+        e = rng.normal(0.0, sigma, (400_000, 2))
+        mc = np.maximum(0.0, np.linalg.norm(e, axis=1) - c).mean()
+        assert expected_interference_m(sigma, c) == pytest.approx(mc, rel=0.02, abs=1e-9)
+
+
+def test_joint_friction_comes_from_robosuite_and_the_yaml_and_is_never_silent(paper_robots):
+    from agile_core.deviation import joint_frictionloss_nm
+
+    specs, models = paper_robots
+    np.testing.assert_allclose(joint_frictionloss_nm(specs["ur5e"], models["ur5e"]), 0.01)  # its robot.xml
+    np.testing.assert_allclose(joint_frictionloss_nm(specs["panda"], models["panda"]), 0.1)  # robosuite's default
+
+    class Bare:  # a robot model that cannot tell
+        joint_names = ["a", "b"]
+
+    yaml_spec = specs["panda"].model_copy(update={"joint_frictionloss_nm": [0.2, 0.3]})
+    np.testing.assert_allclose(joint_frictionloss_nm(yaml_spec, Bare()), [0.2, 0.3])
+    with pytest.raises(ValueError, match="robot 'panda'.*joint_frictionloss_nm: \\[...\\]"):
+        joint_frictionloss_nm(specs["panda"], Bare())
+    assert joint_frictionloss_nm(specs["panda"], Bare(), required=False) is None  # the caller's fallback
+
+
+def test_physical_model_on_real_paths_uses_the_posture(paper_robots):
+    """The friction force is read at each posture of the solved path; UR5e's is a tenth of Panda's."""
+    from agile_core.cell import Cell
+
+    run = Cell().run("peg_in_hole")
+    real = realize_details([r.spec for r in run.robots], run.paths, run.models, "physical", localization_m=0.3e-3,
+                           clearance_m=run.task.clearance_m)
+    F = {r.spec.name: x.sources["friction_force_n"] for r, x in zip(run.robots, real)}
+    assert F["ur5e"].max() < 0.2 * F["panda"].min()
+    assert np.ptp(F["panda"]) > 0  # it varies along the path with the posture
+    for r, x in zip(run.robots, real):
+        np.testing.assert_allclose(x.sources["tracking_error_mm"], F[r.spec.name] / r.spec.stiffness_n_per_m * 1e3)
+
+
+def test_outcome_samples_share_the_localization_error():
+    from agile_core.deviation import outcome_samples, physical_realization
+
+    r = [physical_realization(k, 0.1e-3, 0.3e-3, 0.1e-3, np.array([0.0]), 2000.0) for k in (1000.0, 2000.0)]
+    s = outcome_samples(["a", "b"], r, "physical")
+    # same errors (zero repeatability-friction differences aside): b presses twice as hard in most draws
+    ratio = s["b"][s["a"] > 0.05] / s["a"][s["a"] > 0.05]
+    assert np.median(ratio) == pytest.approx(2.0, rel=0.2)
+    np.testing.assert_allclose(s["a"].mean(), r[0].sources["hold_force_n"][0], rtol=0.05)
+
+
+@pytest.fixture(scope="module")
+def paper_robots():
+    specs = {s.name: s for s in (load_robot_file(p) for p in ROBOT_YAMLS)}
+    return specs, {n: RobosuiteRobot(s) for n, s in specs.items()}

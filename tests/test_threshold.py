@@ -64,6 +64,7 @@ def test_calibrated_from_a_displacement_limit():
     assert thr == pytest.approx(ref.G.max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode,noise", [("paper", "constant"), ("exact", "constant"), ("paper", "accumulating"),
                                         ("exact", "accumulating")])
 def test_never_rejects_a_robot_whose_every_deviation_is_below_the_reference(mode, noise):

@@ -432,7 +432,7 @@ def distance_preference_log(obs_u, obs_v, n_obs: int, cost_nats: float) -> np.nd
     return (lv[:, None] + lu[None, :]).ravel()
 
 
-def plane_efe(parts_u, parts_v, n_obs: int, cost_nats: float | None = None, obs_u=None, obs_v=None):
+def plane_efe(parts_u, parts_v, n_obs: int, cost_nats: float | None = None, obs_u=None, obs_v=None, lnZ=None):
     """A plane's ``(risk, ambiguity)`` from the :func:`step_efe` parts of its two axes.
 
     For the product state ``s_u ⊗ s_v`` with ``A = A_u ⊗ A_v``: ``q = q_u ⊗ q_v``,
@@ -451,7 +451,8 @@ def plane_efe(parts_u, parts_v, n_obs: int, cost_nats: float | None = None, obs_
         H = hit_u * hit_v
         risk = ne_u + ne_v - (H * ln_hit + (1.0 - H) * ln_miss)
     else:
-        lnZ = distance_preference_log_norm(obs_u, n_obs, cost_nats) + distance_preference_log_norm(obs_v, n_obs,
-                                                                                                    cost_nats)
+        if lnZ is None:  # callers may pass the (path-only) normalizer precomputed
+            lnZ = (distance_preference_log_norm(obs_u, n_obs, cost_nats)
+                   + distance_preference_log_norm(obs_v, n_obs, cost_nats))
         risk = ne_u + ne_v + cost_nats * (dist_u + dist_v) + lnZ
     return risk, amb_u + amb_v

@@ -312,11 +312,21 @@ class AifEvaluator:
         amb = np.empty((R, 2, T))
         for p, (du, dv) in enumerate(PLANE_COORDS):
             risk[:, p], amb[:, p] = efe.plane_efe([x[:, du] for x in parts], [x[:, dv] for x in parts], M,
-                                                  self.preference_cost_nats, obs_nom[:, du], obs_nom[:, dv])
+                                                  self.preference_cost_nats, lnZ=self._ln_norm(win, p))
         marginals = None
         if beliefs:
             marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))
         return risk + amb, risk, amb, marginals
+
+    def _ln_norm(self, win: Windows, plane: int):
+        """(T,) ln Z of the plane's distance preference at every step (path-only, cached with the windows)."""
+        if self.preference_cost_nats is None:
+            return None
+        key = ("lnZ", self.preference_cost_nats)
+        if key not in win.scratch:
+            per_axis = efe.distance_preference_log_norm(win.obs_to, win.obs_cells, self.preference_cost_nats)  # (3, T)
+            win.scratch[key] = [per_axis[du] + per_axis[dv] for du, dv in PLANE_COORDS]
+        return win.scratch[key][plane]
 
     def _path_arrays(self, win: Windows, R: int):
         """Robot-independent per-step arrays for a block of R robots, cached with the path's windows."""

@@ -9,6 +9,7 @@ import typer
 
 from agile_core.cli.common import (ExecutorOpt, JsonOpt, RayAddressOpt, RobotsDirOpt, WorkersOpt, echo_json,
                                    print_table, robots_dirs)
+from agile_core.deviation import DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL
 
 
 def _fmt(v, spec: str = ".4g") -> str:
@@ -28,7 +29,9 @@ def _options(localization_mm: float, joint_friction: str, repeatability_scale: f
                           repeatability_scale=repeatability_scale)
 
 
-LocOpt = typer.Option(0.3, "--localization-mm", help="σ per axis of the part localization error (3-D camera), mm")
+LocOpt = typer.Option(DEFAULT_LOCALIZATION_MM, "--localization-mm",
+                      help="σ per axis of the cell's part localization error (3-D camera), mm: drawn by the physics and "
+                           "counted by the evaluator's physical Δx model")
 FricOpt = typer.Option("robosuite", "--joint-friction", help="robosuite (keep its joint friction loss) | none")
 RepOpt = typer.Option(1.0, "--repeatability-scale", help="multiply every robot's YAML repeatability (0 = perfect)")
 TargetOpt = typer.Option(None, "--target-pose", help="measured part pose x,y,z[,yaw_deg] (default 0,0,0.1)")
@@ -101,6 +104,8 @@ def register(app: typer.Typer) -> None:
         runs: int = typer.Option(5, "--runs", min=1, help="Monte Carlo runs per robot"),
         seed: int = typer.Option(0, "--seed"),
         evaluator: str = typer.Option("aif", "--evaluator", help="aif | baseline | threshold (or a plugin's)"),
+        realization: str = typer.Option(DEFAULT_MODEL, "--realization",
+                                        help="the evaluator's Δx model: physical | paper | configuration"),
         target_pose: Optional[str] = TargetOpt,
         localization_mm: float = LocOpt,
         joint_friction: str = FricOpt,
@@ -112,27 +117,28 @@ def register(app: typer.Typer) -> None:
         workers: Optional[int] = WorkersOpt,
         json_out: bool = JsonOpt,
     ):
-        """Score every robot, simulate it, and test whether the evaluator's ranking predicts the contact forces."""
+        """Score every robot, simulate it, and test whether the evaluator's ranking predicts the physics."""
         from agile_core.cell import Cell
         from agile_core.executor import make_executor
         from agile_physics.validate import RANK_METRIC, validate, warm_worker
 
         options = _options(localization_mm, joint_friction, repeatability_scale)
-        cell = Cell(robots=robots, robots_dir=robots_dirs(robots_dir))
+        cell = Cell(robots=robots, robots_dir=robots_dirs(robots_dir), localization_mm=localization_mm)
         with make_executor(executor, workers=workers, ray_address=ray_address, warmup=warm_worker) as ex:
-            v = validate(cell, task, evaluator=evaluator, target_pose=target_pose, runs=runs, seed=seed,
-                         options=options, nominal=_load_nominal(nominal), executor=ex)
+            v = validate(cell, task, evaluator=evaluator, realization=realization, target_pose=target_pose,
+                         runs=runs, seed=seed, options=options, nominal=_load_nominal(nominal), executor=ex)
         d = v.as_dict()
         if json_out:
             echo_json(d)
             return
-        cols = ["robot", "feasible", "score", "rank", RANK_METRIC, "rank_phys", "peak_N", "mean_N", "success",
-                "touched"]
+        cols = ["robot", "feasible", "score", "rank", "probability", "success", RANK_METRIC, "rank_phys", "win_rate",
+                "peak_N", "touched"]
         rows = [[r["robot"], _fmt(r["feasible"]), _fmt(r["score"], ".4g"), _fmt(r["rank_evaluator"]),
-                 _fmt(r[RANK_METRIC]), _fmt(r["rank_physics"]), _fmt(r["peak_contact_force_n"]),
-                 _fmt(r["mean_contact_force_n"]), _fmt(r["success_rate"], ".2f"),
+                 _fmt(r["probability"], ".3f"), _fmt(r["success_rate"], ".2f"), _fmt(r[RANK_METRIC]),
+                 _fmt(r["rank_physics"]), _fmt(r["win_rate"], ".3f"), _fmt(r["peak_contact_force_n"]),
                  f"{r['touched_runs']}/{r['runs']}"] for r in d["robots"]]
-        print_table(f"validate {task}: {evaluator} vs physics ({runs} runs each)", cols, rows)
+        print_table(f"validate {task}: {evaluator} ({realization}) vs physics ({runs} runs each)", cols, rows)
         tau = "-" if v.kendall_tau is None else f"{v.kendall_tau:+.2f}"
-        typer.echo(f"chosen: {v.chosen}  physics best: {v.physics_best}  Kendall tau: {tau}  verdict: {v.verdict}"
-                   + (f" ({v.note})" if v.note else ""))
+        tv = "-" if v.tv_distance is None else f"{v.tv_distance:.3f}"
+        typer.echo(f"chosen: {v.chosen}  physics best: {', '.join(v.physics_best_tied) or '-'}  Kendall tau-b: {tau}  "
+                   f"TV(probability, win_rate): {tv}  verdict: {v.verdict}" + (f" ({v.note})" if v.note else ""))
