@@ -268,7 +268,7 @@ def run_many(cell: Cell, task_names: Sequence[str], executor=None, **options) ->
         task = cell.registry.task(name)
         runs.append(TaskRun(task=task, robots=list(cell.robots), models=[cell.model(r) for r in cell.robots],
                             evaluator=cell.evaluator(options.get("evaluator", "aif"), options.get("evaluator_options")),
-                            context=cell.context(task, options.get("localization_mm", 0.0)), **part))
+                            context=cell.context(task, options.get("localization_mm", cell.localization_mm)), **part))
     return runs
 
 

@@ -186,7 +186,7 @@ def _choice_text(report) -> str:
     parts = []
     for r in report.robots:
         if r.feasible:
-            parts.append(f"{r.name}: G={r.score:.4g} σ(−G)={r.probability:.3f} Δx={r.dx_mm:.4f} mm")
+            parts.append(f"{r.name}: G={r.score:.4g} P(best)={r.probability:.3f} Δx={r.dx_mm:.4f} mm")
         else:
             parts.append(f"{r.name}: infeasible ({'; '.join(r.reasons)})")
     head = f"{report.task}: chosen {report.chosen}" if report.chosen else f"{report.task}: no robot can do this task"

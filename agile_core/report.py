@@ -14,7 +14,7 @@ class RobotReport(BaseModel):
     model: str
     feasible: bool
     score: float | None = Field(description="evaluator score (G for aif); lower is better")
-    probability: float | None = Field(description="σ(−G) over the feasible robots (paper eq. 11)")
+    probability: float | None = Field(description="P(this robot gives the best outcome) over the feasible robots")
     dx_mm: float | None = Field(description="worst force-normalized displacement error along the path (eqs. 4–6)")
     max_residual_mm: float | None = Field(default=None, description="worst IK position residual")
     min_manipulability: float | None = None

@@ -78,7 +78,7 @@ def test_plugin_is_listed_with_its_hooks(cell, cli):
 
 def test_allocate_and_reach_end_to_end(cell, cli):
     args = ["--robots-dir", str(cell), "--robots", "gantry_fine,gantry_coarse"]
-    r = cli("allocate", TASK, *args, "--evaluator", "max_dx", "-o", "scale=2", "--json")
+    r = cli("allocate", TASK, *args, "--evaluator", "max_dx", "-o", "scale=2", "--realization", "paper", "--json")
     assert r.exit_code == 0, r.output
     report = json.loads(r.stdout)
     by_name = {x["name"]: x for x in report["robots"]}
@@ -91,7 +91,10 @@ def test_allocate_and_reach_end_to_end(cell, cli):
     # the built-in AIF scores the third-party task and robots too
     r = cli("allocate", TASK, *args, "--json")
     assert r.exit_code == 0, r.output
-    assert json.loads(r.stdout)["chosen"] == "gantry_fine"
+    default = json.loads(r.stdout)
+    assert default["chosen"] == "gantry_fine"
+    # the gantry plugin has no joint friction figures: the physical model's documented fallback says so
+    assert all("no joint friction figures" in " ".join(x["reasons"]) for x in default["robots"])
     r = cli("reach", TASK, *args, "--json")
     assert r.exit_code == 0, r.output
     reach = json.loads(r.stdout)

@@ -99,7 +99,7 @@ def print_allocation(report) -> None:
     pose = ", ".join(f"{v:g}" for v in [*pos, yaw])
     print_table(
         report.task,
-        ["robot", "feasible", "G" if report.evaluator == "aif" else "score", "σ(−G)", "Δx mm", "reasons"],
+        ["robot", "feasible", "G" if report.evaluator == "aif" else "score", "P(best)", "Δx mm", "reasons"],
         rows,
         caption=f"evaluator {report.evaluator} · part at ({pose}) · Δx model {report.realization}"
         + (f" + {report.localization_mm:g} mm part localization" if report.localization_mm else ""),

@@ -154,7 +154,7 @@ class ThresholdEvaluator:
 
     def evaluate(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
                  context: EvaluationContext) -> list[Score]:
-        """The inner evaluator's Scores, with over-threshold robots turned unsuitable (σ(−G) over the rest)."""
+        """The inner evaluator's Scores, with over-limit robots turned unsuitable (P(best) over the rest)."""
         inner = self.inner_for(context)
         scores = inner.evaluate(nominal_world, candidates, context)
         limits, steps, source = self._limits(nominal_world, candidates, context)
