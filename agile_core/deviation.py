@@ -47,8 +47,8 @@ the YAML values. With ``s = d^T J J^T d``: ``F = k x sqrt(s_ref / s)``.
 
 **Outcome samples** (:func:`outcome_samples`): the same model drawn on
 ``N_OUTCOME_SAMPLES`` parts, the localization error shared by every robot
-(common random numbers, as in the physics check) and each robot's own errors
-independent, gives every robot's predicted hold force per draw; the share of
+(common random numbers, as in the physics check) and each robot's
+repeatability independent, gives every robot's predicted hold force per draw; the share of
 draws in which a robot's force is the lowest is the probability that it gives
 the best outcome (:func:`best_outcome_probability`).
 """
@@ -202,8 +202,11 @@ def friction_force_n(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions:
     J_tip (n, 6, dof), frictionloss (dof,) N·m, directions (n, k, 3) ->
     (n,) mean over k of ``Σ_j f_j |(J⁺ [u; 0])_j|`` (least-norm joint motion with the orientation held).
     """
-    Jp = np.linalg.pinv(J_tip)  # (n, dof, 6)
-    qdot = np.einsum("njc,nkc->nkj", Jp[:, :, :3], directions)  # (n, k, dof) per unit tip displacement
+    # least-norm joint motion J⁺ [u; 0] = Jᵀ (J Jᵀ)⁻¹ [u; 0] (J has full row rank away from singularities)
+    JJt = J_tip @ np.swapaxes(J_tip, 1, 2) + 1e-12 * np.eye(6)  # (n, 6, 6)
+    rhs = np.zeros((len(J_tip), 6, directions.shape[1]))
+    rhs[:, :3, :] = np.swapaxes(directions, 1, 2)
+    qdot = np.swapaxes(np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, rhs), 1, 2)  # (n, k, dof)
     return (np.abs(qdot) @ np.asarray(frictionloss_nm, dtype=float)).mean(axis=1)
 
 
@@ -365,6 +368,22 @@ def _robot_rng(name: str) -> np.random.Generator:
     return np.random.default_rng([OUTCOME_SEED, zlib.crc32(name.encode())])
 
 
+@lru_cache(maxsize=8)
+def _shared_draws(n_samples: int) -> np.ndarray:
+    """(2, S, 2) the draws every robot shares: localization, friction-offset direction (read-only, cached)."""
+    d = np.random.default_rng(OUTCOME_SEED).standard_normal((2, n_samples, 2))
+    d.flags.writeable = False
+    return d
+
+
+@lru_cache(maxsize=256)
+def _own_draws(name: str, n_samples: int) -> np.ndarray:
+    """(1, S, 2) one robot's own draws (its repeatability offset; read-only, cached per name)."""
+    d = _robot_rng(name).standard_normal((1, n_samples, 2))
+    d.flags.writeable = False
+    return d
+
+
 @lru_cache(maxsize=256)
 def _unit_rayleigh(name: str) -> np.ndarray:
     """(S,) |z| of one robot's own 2-D standard normal draws (read-only, cached per name)."""
@@ -377,24 +396,27 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
                     n_samples: int = N_OUTCOME_SAMPLES) -> dict[str, np.ndarray]:
     """Per robot, (S,) predicted hold force (N) on S parts at the path's last point (the assembled pose).
 
-    ``physical``: the lateral error of draw s is the shared localization error
-    plus the robot's own repeatability and friction offsets (independent per
-    robot), and the force ``k · max(0, |e| − c_r)`` (module docstring). Other
+    ``physical``: the lateral error of draw s is the shared localization error,
+    the robot's own repeatability offset (independent per robot) and its
+    friction offset (its own dead band along a direction shared by every
+    robot, the path being the same), and the force ``k · max(0, |e| − c_r)``. Other
     models: ``F · |z|`` with ``F = k_ref · dx`` at the last point and the robot's
     own 2-D standard normal ``z`` (its positioning error along the path).
     Deterministic: fixed seeds (the shared stream and one per robot name).
     """
     model = canonical_model(model)
-    shared = np.random.default_rng(OUTCOME_SEED).standard_normal((n_samples, 2))
+    shared, shared_path = _shared_draws(n_samples)
     out = {}
     for name, r in zip(names, realizations):
-        own = _robot_rng(name).standard_normal((2, n_samples, 2))
+        own = _own_draws(name, n_samples)
         if model == "physical":
             src = r.sources
             loc = src["localization_sigma_mm"] * 1e-3
             rep = src["repeatability_sigma_mm"] * 1e-3
             fric = 0.5 * src["tracking_error_mm"][-1] * 1e-3
-            e = loc * shared + rep * own[0] + fric * own[1]  # (S, 2)
+            # The friction offset lags along the motion history, which is the same path for every robot: its
+            # direction draw is shared, its size is the robot's own dead band.
+            e = loc * shared + rep * own[0] + fric * shared_path  # (S, 2)
             c = src["radial_clearance_mm"] * 1e-3
             out[name] = r.stiffness_n_per_m[-1] * np.maximum(0.0, np.linalg.norm(e, axis=1) - c)
         else:

@@ -36,6 +36,7 @@ DEFAULTS: dict[str, Any] = {
 OBS_SPAN = (0.5, 2.0)  # the largest Δx spans between half an observation cell and two
 RESOLVE_SIGMAS = 3.0
 QUANTIZATION_VAR_CELLS2 = 1.0 / 12.0  # a position known to one cell is uniform over it: variance c²/12
+WIDTH_LOG_STEP = 1e-3  # blur widths are rounded to this step in ln(σ) (0.1 %)
 FALLBACK_OBS_CELL_M = 2e-4  # no clearance and every Δx zero: 0.2 mm observation cells
 
 
@@ -264,7 +265,12 @@ class AifEvaluator:
     def _cells(self, dx_m: np.ndarray, cell_m: float) -> np.ndarray:
         """Blur width in cells: Δx / cell, with the cell's own quantization variance (1/12 cell²) on the task grid."""
         sig = np.asarray(dx_m, dtype=float) / cell_m
-        return np.sqrt(sig * sig + QUANTIZATION_VAR_CELLS2) if self.cell_size_m is None else sig
+        if self.cell_size_m is not None:
+            return sig
+        # Widths on a 0.1 % log lattice (monotone, equal stays equal): a Δx that varies slowly along the path
+        # then has few distinct widths, each one table and one product (the blur changes < 1e-3 relative).
+        sig = np.sqrt(sig * sig + QUANTIZATION_VAR_CELLS2)
+        return np.exp(np.round(np.log(sig) / WIDTH_LOG_STEP) * WIDTH_LOG_STEP)
 
     def _compute_block(self, win: Windows, real: list[np.ndarray], dxs: list[np.ndarray], beliefs: bool):
         R = len(real)
