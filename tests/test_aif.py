@@ -373,3 +373,20 @@ def test_shipped_tasks_rank_panda_ur5e_iiwa(nominal):
     reps = [0.05e-3, 0.1e-3, 0.15e-3, 0.2e-3]
     G = scores_of(AifEvaluator(), nominal, [candidate(f"r{i}", d, n) for i, d in enumerate(reps)])
     assert np.all(np.diff(G) > 0)
+
+
+def test_nanometre_residuals_do_not_move_a_start_off_a_cell_edge():
+    """Straight path whose points fall on cell edges (1.5 cells apart): an IK residual of 0.1 nm must not change G
+    (it did, by 8 %, on the shipped peg path before the realized start was taken as nominal + whole-cell offset)."""
+    z = 0.1 + np.arange(40) * -0.24e-3  # 0.16 mm cells on the 0.2 mm clearance: every other point on an edge
+    pos = np.stack([np.zeros(40), np.zeros(40), z], axis=1)
+    nominal = path_from(pos)
+    ctx = EvaluationContext(task="t", clearance_m=2e-4)
+    noisy = pos + np.random.default_rng(0).normal(0.0, 1e-10, pos.shape)
+    G_nom = scores_of_ctx(nominal, [candidate("a", 0.1e-3, 40)], ctx)
+    G_real = scores_of_ctx(nominal, [Candidate(spec("a"), realized_path("a", noisy), np.full(40, 0.1e-3))], ctx)
+    np.testing.assert_allclose(G_real, G_nom, rtol=1e-12)
+
+
+def scores_of_ctx(nominal, cands, ctx):
+    return np.array([s.score for s in AifEvaluator().evaluate(nominal, cands, ctx)])

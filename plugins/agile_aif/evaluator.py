@@ -265,12 +265,13 @@ class AifEvaluator:
     def _cells(self, dx_m: np.ndarray, cell_m: float) -> np.ndarray:
         """Blur width in cells: Δx / cell, with the cell's own quantization variance (1/12 cell²) on the task grid."""
         sig = np.asarray(dx_m, dtype=float) / cell_m
-        if self.cell_size_m is not None:
-            return sig
-        # Widths on a 0.1 % log lattice (monotone, equal stays equal): a Δx that varies slowly along the path
-        # then has few distinct widths, each one table and one product (the blur changes < 1e-3 relative).
-        sig = np.sqrt(sig * sig + QUANTIZATION_VAR_CELLS2)
-        return np.exp(np.round(np.log(sig) / WIDTH_LOG_STEP) * WIDTH_LOG_STEP)
+        return np.sqrt(sig * sig + QUANTIZATION_VAR_CELLS2) if self.cell_size_m is None else sig
+
+    @staticmethod
+    def _lattice(sig: np.ndarray) -> np.ndarray:
+        """Widths that vary along the path on a 0.1 % log lattice (monotone; equal stays equal): a slowly varying
+        Δx then has few distinct widths, each one table and one product (the blur changes < 1e-3 relative)."""
+        return np.exp(np.round(np.log(np.maximum(sig, 1e-300)) / WIDTH_LOG_STEP) * WIDTH_LOG_STEP)
 
     def _compute_block(self, win: Windows, real: list[np.ndarray], dxs: list[np.ndarray], beliefs: bool):
         R = len(real)
@@ -284,15 +285,18 @@ class AifEvaluator:
         real_a = np.stack(real)  # (R, n, 3)
         at_start = real_a[:, k] + f * (real_a[:, k + 1] - real_a[:, k])  # (R, W, 3) world
         rel = win.axes.coords(at_start).transpose(0, 2, 1) - win.lo_m[None]  # (R, 3, W)
-        # Inside the grid (checked in _compute); the clip only guards the last cell's upper edge against rounding.
-        start_cell = np.clip(np.floor(rel / c), 0, N - 1).astype(int)
-        start_obs = np.clip(np.floor(rel / win.obs_cell_size_m), 0, M - 1).astype(int)
+        # The realized start is the nominal start moved by its offset rounded to whole cells: a nominal point on a
+        # cell edge must not change cell under a nanometre of IK residual (it did: +8 % G on the straight peg path).
+        rel_nom = win.coords_m[win.start].T - win.lo_m  # (3, W)
+        shift = np.round((rel - rel_nom[None]) / c)
+        start_cell = np.clip(win.cell_start[None] + shift, 0, N - 1).astype(int)  # inside (checked in _compute)
+        start_obs = np.clip(np.floor((rel_nom[None] + shift * c) / win.obs_cell_size_m), 0, M - 1).astype(int)
         dx_a = np.stack(dxs)  # (R, n)
         if (dx_a == dx_a[:, :1]).all():  # static model: one width per robot
             sigma_start = sigma_step = np.repeat(self._cells(dx_a[:, 0], c), 3)[:, None]  # (R*3, 1)
         else:
             dx_sub = win.resample(dx_a.T).T  # (R, n_sub)
-            sig = self._cells(dx_sub, c)
+            sig = self._lattice(self._cells(dx_sub, c))
             sig_step = sig
             sigma_start = np.broadcast_to(sig[:, win.start][:, None, :], (R, 3, W)).reshape(R * 3, W)
             sigma_step = np.broadcast_to(sig_step[:, 1:][:, None, :], (R, 3, T)).reshape(R * 3, T)
