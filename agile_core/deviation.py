@@ -319,13 +319,14 @@ def realize_details(
             d = motion_directions(path.T_world_object[:, :3, 3], path.T_world_flange[:, :3, 2])
         J = np.stack([rm.jacobian_world(qk) for qk in path.q])  # (n, 6, dof)
         if model == "physical":
+            c_r = 0.5 * float(clearance_m)  # checked above
             f = joint_frictionloss_nm(spec, rm, required=False)
             if f is None:  # the documented fallback: no friction term, said in the robot's reasons
-                r = physical_realization(k[i], x[i], localization_m, 0.5 * clearance_m, np.zeros(n), k_ref)
+                r = physical_realization(k[i], x[i], localization_m, c_r, np.zeros(n), k_ref)
                 r.sources["note"] = NO_FRICTION_NOTE
             else:
                 J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
-                r = physical_realization(k[i], x[i], localization_m, 0.5 * clearance_m,
+                r = physical_realization(k[i], x[i], localization_m, c_r,
                                          friction_force_n(J_tip, f, lateral_basis(d)), k_ref)
             out.append(r)
             continue

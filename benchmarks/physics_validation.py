@@ -148,8 +148,8 @@ def main() -> None:
                 t0 = time.perf_counter()
                 sims = simulate_cell(run, runs=args.runs, seed=args.seed, options=options, nominal=shipped,
                                      simulate=sim,
-                                     progress=lambda n: print(f"  {task_name} {n} loc {loc} fric {fric}",
-                                                              file=sys.stderr, flush=True))
+                                     progress=lambda n, t=task_name, lo=loc, fr=fric: print(
+                                         f"  {t} {n} loc {lo} fric {fr}", file=sys.stderr, flush=True))
                 if args.simulate_only:
                     continue
                 opts = {"runs": args.runs, "seed": args.seed, **asdict(options)}

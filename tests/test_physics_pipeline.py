@@ -189,7 +189,6 @@ def test_small_monte_carlo_the_evaluator_predicts_a_clear_stiffness_gap():
 
     reg = default_registry()
     task = reg.task("peg_in_hole")
-    d = tmp = None
     import tempfile
     from pathlib import Path
 
