@@ -319,7 +319,7 @@ def realize_details(
             d = motion_directions(path.T_world_object[:, :3, 3], path.T_world_flange[:, :3, 2])
         J = np.stack([rm.jacobian_world(qk) for qk in path.q])  # (n, 6, dof)
         if model == "physical":
-            c_r = 0.5 * float(clearance_m)  # checked above
+            c_r = 0.5 * float(clearance_m or 0.0)  # checked above
             f = joint_frictionloss_nm(spec, rm, required=False)
             if f is None:  # the documented fallback: no friction term, said in the robot's reasons
                 r = physical_realization(k[i], x[i], localization_m, c_r, np.zeros(n), k_ref)
