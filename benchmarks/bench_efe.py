@@ -177,7 +177,7 @@ def main() -> None:
             f"default: paper mode, constant noise, task grid {grid.state_cells}x{grid.state_cells} state cells of "
             f"{grid.cell_size_m * 1e3:.3g} mm, {grid.obs_cells}x{grid.obs_cells} obs cells, {win.n_windows} windows; ours includes the "
             f"path discretization (warm {t_warm * 1e3:.3f} ms); peer = dense N²-state numpy rollout + "
-            f"pymdp.control get_expected_obs/calc_expected_utility/calc_states_info_gain per robot, plane and "
+            f"pymdp.control get_expected_obs/calc_states_info_gain (utility by scipy log_softmax) per robot, plane and "
             f"window; totals agree to {rel_err:.1e} relative"
         ),
     }))
