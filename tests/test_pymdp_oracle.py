@@ -157,7 +157,8 @@ def test_default_mode_window_against_an_independent_oracle(nominal, robot):
             pred = control.get_expected_states(utils.to_obj_array(s1), obj(Bt[:, :, None]), np.zeros((1, 1)))[0][0]
             qs.append(maths.softmax(0.5 * np.log(pred + 1e-300)))
         ours = d.belief[robot, p, w, 1 : L + 1].reshape(L, n * n)
-        np.testing.assert_allclose(np.stack(qs), ours, atol=1e-9)
+        # √ of an edge cell's ~1e-17 tail (1 − Φ rounding on either side) is ~3e-9: compare at 1e-8
+        np.testing.assert_allclose(np.stack(qs), ours, atol=1e-8)
         # G with C ∝ exp(−λ (|Δu| + |Δv|)) round each step's nominal observation cell, as raw log-preferences
         o = np.arange(m)
         C_raw = np.stack([-lam * (np.abs(o - win.obs_to[dv, t])[:, None] + np.abs(o - win.obs_to[du, t])[None, :]).ravel()
