@@ -321,8 +321,10 @@ def test_allocation_json_example_in_docs_is_current(cli):
     assert "elapsed_ms" not in example.split("--timings")[0]
     assert set(re.findall(r'"(\w+)":', example)) >= set(doc) - {"localization_mm"}
     table = re.search(r"```console\n\$ \.venv/bin/agile allocate peg_in_hole\n(.*?)```", text, re.S).group(1)
-    for r in doc["robots"]:
-        assert re.search(rf"{r['name']}\s+│ yes\s+│ {r['score']:.1f}\s", table), (r["name"], r["score"], table)
+    from agile_core.cli.allocate import score_texts
+
+    for r, text in zip(doc["robots"], score_texts([r["score"] for r in doc["robots"]])):
+        assert re.search(rf"{r['name']}\s+│ yes\s+│ {re.escape(text)}\s", table), (r["name"], r["score"], table)
 
 
 # -- nothing lost: output files are complete or absent --------------------------------------------------
