@@ -21,6 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 MIN_HULL_VOLUME_M3 = 1e-13  # slivers below this (0.0001 mm^3) are dropped: MuJoCo refuses them
+MIN_THICKNESS_M = 5e-6  # ... and pieces thinner than 5 µm (cut caps): MuJoCo's depth for them is unreliable
 MAX_HULLS = 256
 
 
@@ -80,7 +81,12 @@ def _hull(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     if not volume > MIN_HULL_VOLUME_M3:
         return None
-    return np.asarray(h.vertices, dtype=float), np.asarray(h.faces, dtype=np.int64)
+    hv = np.asarray(h.vertices, dtype=float)
+    centred = hv - hv.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]  # (3, 3) principal directions
+    if np.min(np.ptp(centred @ axes.T, axis=0)) < MIN_THICKNESS_M:
+        return None
+    return hv, np.asarray(h.faces, dtype=np.int64)
 
 
 def _manifold(v: np.ndarray, f: np.ndarray):
@@ -137,25 +143,36 @@ def coacd_pieces(vertices: np.ndarray, faces: np.ndarray, s: Decomposition,
     return out
 
 
-def channel(insert_hulls: list[tuple[np.ndarray, np.ndarray]], tip_z_m: float, top_z_m: float):
-    """The volume the insert's hulls sweep from the assembled pose until the tip is at ``top_z_m`` (manifold)."""
-    import manifold3d
+class Channel:
+    """The way out of the insert: its hulls from the assembled pose (tip at ``tip_z_m``) up until the tip is at
+    ``top_z_m``. ``depth(v)`` is how deep MuJoCo finds a convex piece with vertices ``v`` in the insert anywhere
+    on that way (m), the measure every cut and merge is judged by."""
 
-    pieces = []
-    for v, _ in insert_hulls:
-        lifted = v + [0.0, 0.0, top_z_m - tip_z_m]
-        pieces.append(manifold3d.Manifold.hull_points(np.vstack([v, lifted]).astype(np.float32)))
-    return manifold3d.Manifold.batch_boolean(pieces, manifold3d.OpType.Add) if len(pieces) > 1 else pieces[0]
+    N_POSES = 30
+
+    def __init__(self, insert_hulls, tip_z_m: float, top_z_m: float):
+        import manifold3d
+
+        self.insert_hulls = [(np.asarray(v, dtype=float), f) for v, f in insert_hulls]
+        self.z_offsets_m = np.linspace(0.0, top_z_m - tip_z_m, self.N_POSES)
+        lifted = [manifold3d.Manifold.hull_points(np.vstack([v, v + [0.0, 0.0, top_z_m - tip_z_m]]).astype(np.float32))
+                  for v, _ in self.insert_hulls]
+        self.manifold = manifold3d.Manifold.batch_boolean(lifted, manifold3d.OpType.Add) if len(lifted) > 1 else lifted[0]
+        bb = self.manifold.bounding_box()
+        self.lo, self.hi = np.array(bb[:3]), np.array(bb[3:])
+
+    def misses(self, v: np.ndarray) -> bool:
+        return bool(np.any(v.min(axis=0) > self.hi) or np.any(v.max(axis=0) < self.lo))
+
+    def depth(self, v: np.ndarray) -> float:
+        if self.misses(v):
+            return 0.0
+        return float(per_hull_penetration_m([(v, None)], self.insert_hulls, self.z_offsets_m)[0])
 
 
-def _intrusion_m(hull_m, channel_m) -> float:
-    """Mean depth (m) of a hull inside the channel: 2 × volume / area of the overlap."""
-    a, b = hull_m.bounding_box(), channel_m.bounding_box()
-    if any(a[i] > b[i + 3] or a[i + 3] < b[i] for i in range(3)):
-        return 0.0
-    inter = hull_m ^ channel_m
-    vol = inter.volume()
-    return 0.0 if not vol > 0 else 2.0 * vol / inter.surface_area()
+def channel(insert_hulls, tip_z_m: float, top_z_m: float) -> Channel:
+    """The :class:`Channel` of insert hulls given in the part frame at the assembled pose."""
+    return Channel(insert_hulls, tip_z_m, top_z_m)
 
 
 def _cut_planes(c: np.ndarray, z_cuts: tuple[float, ...]) -> list[tuple[np.ndarray, float]]:
@@ -169,6 +186,7 @@ def _cut_planes(c: np.ndarray, z_cuts: tuple[float, ...]) -> list[tuple[np.ndarr
     return planes
 
 
+
 def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: float, max_depth: int,
            z_cuts: tuple[float, ...] = ()):
     """Pieces whose hull intrudes into the channel by more than ``tol_m`` cut in two, recursively.
@@ -180,7 +198,7 @@ def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: flo
     part_m = _manifold(part_v, part_f)
     if part_m.status().name != "NoError":
         raise ValueError(f"the part mesh is not a manifold solid for the refinement ({part_m.status().name})")
-    queue = [(v, f, 0, _intrusion_m(_convex(v), channel_m)) for v, f in pieces]
+    queue = [(v, f, 0, channel_m.depth(v)) for v, f in pieces]
     out, cuts, worst = [], 0, 0.0
     while queue:
         queue.sort(key=lambda q: q[3])
@@ -199,7 +217,7 @@ def refine(part_v: np.ndarray, part_f: np.ndarray, pieces, channel_m, tol_m: flo
             for half in piece.split_by_plane(n.tolist(), offset):
                 h = _hull(_vertices(half)) if half.num_vert() >= 4 else None
                 if h is not None:
-                    halves.append((*h, depth + 1, _intrusion_m(_convex(h[0]), channel_m)))
+                    halves.append((*h, depth + 1, channel_m.depth(h[0])))
             if len(halves) < 2:
                 continue
             score = max(q[3] for q in halves)
@@ -219,8 +237,6 @@ def merge(pieces, channel_m, tol_m: float):
 
     A merged hull whose box misses the channel's box needs no boolean test.
     """
-    bb = channel_m.bounding_box()
-    ch_lo, ch_hi = np.array(bb[:3]), np.array(bb[3:])
     hulls = [np.asarray(v, dtype=float) for v, _ in pieces]
     changed = True
     while changed and len(hulls) > 1:
@@ -235,9 +251,8 @@ def merge(pieces, channel_m, tol_m: float):
                 if np.any(lo_b > hi_a + gap) or np.any(hi_b < lo_a - gap):
                     b += 1
                     continue
-                lo, hi = np.minimum(lo_a, lo_b), np.maximum(hi_a, hi_b)
                 both = np.vstack([hulls[a], hulls[b]])
-                clear = np.any(lo > ch_hi) or np.any(hi < ch_lo) or _intrusion_m(_convex(both), channel_m) <= tol_m
+                clear = channel_m.misses(both) or channel_m.depth(both) <= tol_m
                 h = _hull(both) if clear else None
                 if h is None:
                     b += 1
@@ -252,6 +267,39 @@ def merge(pieces, channel_m, tol_m: float):
         if h is not None:
             out.append(h)
     return out
+
+
+def per_hull_penetration_m(part_hulls, insert_hulls, z_offsets_m) -> np.ndarray:
+    """(n_part_hulls,) deepest penetration (m, >= 0) MuJoCo reports for each part hull against the insert's
+    hulls moved up by each z offset."""
+    import mujoco
+
+    spec = mujoco.MjSpec()
+    part = spec.worldbody.add_body(name="part")
+    obj = spec.worldbody.add_body(name="object")
+    obj.add_freejoint()
+    for body, hulls, tag in ((part, part_hulls, "p"), (obj, insert_hulls, "i")):
+        for i, (v, f) in enumerate(hulls):
+            kw = {} if f is None else {"userface": np.asarray(f).ravel().tolist()}
+            spec.add_mesh(name=f"{tag}{i}", uservert=np.asarray(v).ravel().tolist(), **kw)
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{tag}{i}", contype=1 if tag == "i" else 2,
+                          conaffinity=2 if tag == "i" else 1)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    part_id = model.body("part").id
+    hull_of_geom = np.full(model.ngeom, -1)
+    part_geoms = np.flatnonzero(model.geom_bodyid == part_id)
+    hull_of_geom[part_geoms] = np.arange(len(part_geoms))
+    worst = np.zeros(len(part_hulls))
+    for dz in z_offsets_m:
+        data.qpos[:7] = [0.0, 0.0, dz, 1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        for c in data.contact[: data.ncon]:
+            h = max(hull_of_geom[c.geom[0]], hull_of_geom[c.geom[1]])
+            if h >= 0:
+                worst[h] = max(worst[h], -float(c.dist))
+    return worst
 
 
 def max_penetration_m(part_hulls, insert_hulls, z_offsets_m: np.ndarray) -> float:

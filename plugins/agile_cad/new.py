@@ -24,8 +24,8 @@ import numpy as np
 import yaml
 
 from agile_cad import derive, fit, units as units_mod
-from agile_cad.decompose import (Decomposition, Hulls, _hull, cache_key, channel, coacd_pieces, max_penetration_m,
-                                 merge, refine, simplified)
+from agile_cad.decompose import (Decomposition, Hulls, _hull, cache_key, channel, coacd_pieces,
+                                 max_penetration_m, merge, refine, simplified)
 from agile_cad.kind import ImportRecord, Kind, MeshGeometry
 from agile_cad.meshes import STEP_SUFFIXES, MeshError, need_cad_extra, read_mesh
 from agile_core.errors import ConfigError
@@ -35,7 +35,7 @@ from agile_core.task_file import load_task_spec
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
 CACHE_DIR = ".cache/coacd"  # under the tasks folder, beside the task folders
 IMPORT_CACHE_DIR = ".cache/import"  # the whole analysis, keyed by the files' bytes and the options
-ANALYSIS_VERSION = 1  # bump when the analysis changes what it derives
+ANALYSIS_VERSION = 4  # bump when the analysis changes what it derives
 CONVEX_VOLUME_RATIO = 0.995  # an insert whose volume is this close to its hull's is one convex piece
 DEFAULT_ALLOW_MM = 0.05  # penetration tolerated before the clearance is known
 PEG_TASK = PROJECT_ROOT / "tasks" / "peg_in_hole" / "task.yaml"
@@ -208,8 +208,8 @@ def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, 
     def make_part():
         raw = coacd_pieces(part_pf.vertices, part_pf.faces, dec, simplify_m=hull_tol_m)
         ch = channel([(v + [0.0, 0.0, tip_m], f) for v, f in insert_hulls], tip_m, top_m)
-        refined, _, _ = refine(part_pf.vertices, part_pf.faces, raw, ch, hull_tol_m, dec.refine_depth,
-                               (frames.tip_z_m + 1e-5,))
+        z_cuts = (frames.tip_z_m + 1e-5,)
+        refined, _, _ = refine(part_pf.vertices, part_pf.faces, raw, ch, hull_tol_m, dec.refine_depth, z_cuts)
         return merge(refined, ch, hull_tol_m)
 
     key = cache_key(part_pf.vertices, part_pf.faces, *[v for v, _ in insert_hulls],
