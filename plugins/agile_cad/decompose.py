@@ -165,7 +165,7 @@ class Channel:
         return bool(np.any(v.min(axis=0) > self.hi) or np.any(v.max(axis=0) < self.lo))
 
     def depth(self, v: np.ndarray) -> float:
-        if self.misses(v):
+        if self.misses(v) or not (_convex(v) ^ self.manifold).volume() > 0:  # no overlap: MuJoCo not needed
             return 0.0
         return float(per_hull_penetration_m([(v, None)], self.insert_hulls, self.z_offsets_m)[0])
 
