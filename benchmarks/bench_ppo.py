@@ -7,10 +7,11 @@ deterministic rollout on 200 held-out goals every ``--eval-every-frames``
 frames (counted in both clocks); the clock stops at the first evaluation with
 success >= 0.95 and collision <= 0.05.
 
-Peers, each with 3 seeds per task: SB3 PPO with its own defaults (8 envs,
-n_steps 2048, batch 64, 10 epochs, lr 3e-4; its default network, 64x64, is
-also ours) and SB3 PPO with our rollout/update shape and network sizes (the
-task's ``ppo`` section). Per task the peer is the SB3 variant with the lower
+Peers: SB3 PPO with its own defaults (8 envs, n_steps 2048, batch 64, 10
+epochs, lr 3e-4; its default network, 64x64, is also ours; seed 0 only by
+default, ``--sb3-default-seeds``: it is the slowest peer by far) and SB3 PPO
+with our rollout/update shape and network sizes (the task's ``ppo`` section),
+3 seeds. Per task the peer is the SB3 variant with the lower
 median time. A run that does not reach the target stops at its cap and counts
 as the cap (for SB3 that makes the ratio a lower bound). SB3's cap is
 ``--cap-factor`` x our median on the task (so the bench answers "at least
@@ -176,8 +177,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", default=",".join(TASKS))
     ap.add_argument("--seeds", default="0,1,2")
-    ap.add_argument("--cap-s", type=float, default=90.0, help="cap of each of our runs")
-    ap.add_argument("--cap-factor", type=float, default=2.5, help="SB3's cap = this x our median on the task")
+    ap.add_argument("--cap-s", type=float, default=75.0, help="cap of each of our runs")
+    ap.add_argument("--cap-factor", type=float, default=2.0, help="SB3's cap = this x our median on the task")
+    ap.add_argument("--sb3-default-seeds", default="0",
+                    help="seeds of the SB3-defaults peer (its 2,560 minibatches per 16k-frame rollout make it the "
+                         "slowest; one seed keeps the bench inside 20 minutes)")
     ap.add_argument("--min-peer-cap-s", type=float, default=30.0)
     ap.add_argument("--eval-every-frames", type=int, default=32768)
     args = ap.parse_args()
@@ -192,14 +196,17 @@ def main() -> None:
         t_ours = _median_time(ours, args.cap_s)
         peer_cap = max(args.min_peer_cap_s, args.cap_factor * t_ours)
         peers = {}
-        for label, defaults in (("sb3-defaults", True), ("sb3-our-shape", False)):
-            peers[label] = [run_sb3(task, s, peer_cap, defaults, args.eval_every_frames) for s in seeds]
+        default_seeds = [int(s) for s in args.sb3_default_seeds.split(",") if s.strip()]
+        for label, defaults, peer_seeds in (("sb3-defaults", True, default_seeds), ("sb3-our-shape", False, seeds)):
+            if peer_seeds:
+                peers[label] = [run_sb3(task, s, peer_cap, defaults, args.eval_every_frames) for s in peer_seeds]
         label = min(peers, key=lambda k: _median_time(peers[k], peer_cap))
         t_peer = _median_time(peers[label], peer_cap)
         peer_missed = sum(r["time_s"] is None for r in peers[label])
+        n_peer = len(peers[label])
         row = {
             "ours_s": round(t_ours, 1), "peer_s": round(t_peer, 1), "peer": label, "ratio": round(t_peer / t_ours, 2),
-            "ratio_is_lower_bound": peer_missed > len(seeds) // 2,
+            "ratio_is_lower_bound": peer_missed > n_peer // 2,
             "ours_runs": _fmt(ours), "peer_runs": {k: _fmt(v) for k, v in peers.items()},
             "frames_to_95_ours": int(statistics.median([r["frames"] for r in ours])),
             "frames_to_95_peer": int(statistics.median([r["frames"] for r in peers[label]])),

@@ -206,6 +206,7 @@ def test_learn_cli_refuses_frames_0_and_reports_nothing_to_train_on_resume(tmp_p
     lines = [ln for ln in r.stdout.splitlines() if "/2,048 frames" in ln]
     assert lines and lines[0].startswith("peg_in_hole: 1,024/2,048 frames") and "2,048/2,048 frames" in lines[-1]
     assert "trained 2,048 frames" in r.stdout
+    assert "divisible" not in r.output  # TorchRL's frames_per_batch warning no longer leaks
     before = (out / "checkpoint.pt").read_bytes()
     r = cli("learn", "peg_in_hole", "--resume", "--frames", "1500", *args)
     assert r.exit_code == 0 and "already has 2,048 frames" in r.stdout and "nothing to train" in r.stdout
