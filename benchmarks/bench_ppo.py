@@ -207,6 +207,8 @@ def main() -> None:
         row = {
             "ours_s": round(t_ours, 1), "peer_s": round(t_peer, 1), "peer": label, "ratio": round(t_peer / t_ours, 2),
             "ratio_is_lower_bound": peer_missed > n_peer // 2,
+            # Our median itself is the cap: both sides only give bounds, the ratio is the cap factor.
+            "ratio_is_undetermined": sum(r["time_s"] is None for r in ours) > len(seeds) // 2,
             "ours_runs": _fmt(ours), "peer_runs": {k: _fmt(v) for k, v in peers.items()},
             "frames_to_95_ours": int(statistics.median([r["frames"] for r in ours])),
             "frames_to_95_peer": int(statistics.median([r["frames"] for r in peers[label]])),
@@ -222,7 +224,8 @@ def main() -> None:
     for name, r in per_task.items():
         notes.append(f"{name}: ours {r['ours_s']} s / {r['frames_to_95_ours']:,} frames / {r['fps_ours']:,} steps/s, "
                      f"{r['peer']} {r['peer_s']} s{' (cap, lower bound)' if r['ratio_is_lower_bound'] else ''} / "
-                     f"{r['frames_to_95_peer']:,} frames, ratio {r['ratio']}")
+                     f"{r['frames_to_95_peer']:,} frames, ratio {r['ratio']}"
+                     + (" (undetermined: our median is the cap too)" if r["ratio_is_undetermined"] else ""))
     notes.append(f"target success>={TARGET[0]} & collision<={TARGET[1]} on {EVAL_EPISODES} held-out goals "
                  f"(deterministic) every {args.eval_every_frames} frames; our cap {args.cap_s:.0f} s, "
                  f"SB3 cap {args.cap_factor} x our median")
