@@ -83,7 +83,8 @@ def score_texts(values: list[float | None], min_digits: int = 5, max_digits: int
         if len(set(texts.values())) == len(set(finite)):
             break
         digits += 1
-    return ["—" if v is None else format(v, f"#.{digits}g") for v in values]
+    # '#g' keeps trailing zeros (0.10000 is not 0.1 rounded); a bare trailing point ("13611.") says nothing.
+    return ["—" if v is None else format(v, f"#.{digits}g").removesuffix(".") for v in values]
 
 
 def print_allocation(report) -> None:
