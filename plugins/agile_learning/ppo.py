@@ -9,7 +9,10 @@ checkpoint with the frame count it had reached.
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -148,6 +151,31 @@ def _load_ckpt(path: Path) -> dict:
     return obj
 
 
+@contextmanager
+def _deferred_sigint():
+    """SIGINT sets a flag the loop checks after each checkpoint, instead of raising inside torch/tensordict.
+
+    A KeyboardInterrupt raised mid-update lands in library context managers (tensordict's
+    ``to_module`` exit turns it into a RuntimeError); deferring it to the batch boundary keeps the
+    checkpoint consistent. A second Ctrl-C interrupts at once.
+    """
+    flag = {"requested": False}
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag["requested"]:
+            raise KeyboardInterrupt
+        flag["requested"] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def train(
     task,
     cfg: PPOSettings,
@@ -226,6 +254,8 @@ def train(
         save_policy(out_dir / POLICY, task.name, net, frames)
         saved.update(frames=frames, wall_s=wall)
 
+    sigint = _deferred_sigint()
+    interrupt = sigint.__enter__()
     try:
         for stale in out_dir.glob(".*.tmp"):  # left by a run killed while saving
             stale.unlink(missing_ok=True)
@@ -294,6 +324,8 @@ def train(
                 # Checkpoint first, then the CSV rows: a kill in between loses a log row, never
                 # logs frames the checkpoint does not have (which --resume would log again).
                 save(frames_done, wall)
+                if interrupt["requested"]:
+                    raise KeyboardInterrupt
                 for k, v in row.items():
                     if k != "frames":
                         logger.log_scalar(k, v, step=row["frames"])
@@ -313,6 +345,8 @@ def train(
             f"interrupted; checkpoint {ckpt_path} has {saved['frames']:,} frames; continue with --resume",
             saved["frames"],
         ) from None
+    finally:
+        sigint.__exit__(None, None, None)
     result.frames = frames_done
     if write_nominal:
         try:
