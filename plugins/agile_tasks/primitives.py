@@ -10,10 +10,21 @@ radius, half length).
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 
 MM = 1e-3
+
+Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class StrictGeometry(BaseModel):
+    """Base of the built-in kinds' ``geometry:`` models: a typo or a NaN is an error, not a default."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 _IDENTITY = [1.0, 0.0, 0.0, 0.0]
 
 

@@ -3,22 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from agile_core.interfaces import TaskGeometry
-from agile_tasks.primitives import MM, box
-
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+from agile_tasks.primitives import MM, box, StrictGeometry, Vec3
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-
-
-class ConnectorGeometry(_Strict):
+class ConnectorGeometry(StrictGeometry):
     """A rectangular plug with a latch hook that snaps under a lip of the socket.
 
     The socket is wider than the plug on the side opposite the lip (the latch

@@ -3,22 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from agile_core.interfaces import TaskGeometry
-from agile_tasks.primitives import MM, box, cylinder, ring_of_boxes
-
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+from agile_tasks.primitives import MM, box, cylinder, ring_of_boxes, StrictGeometry
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-
-
-class PegInHoleGeometry(_Strict):
+class PegInHoleGeometry(StrictGeometry):
     """A cylindrical peg in a blind hole; the hole wall is a ring of boxes."""
 
     kind: Literal["peg_in_hole"]
