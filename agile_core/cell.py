@@ -16,7 +16,7 @@ import numpy as np
 
 from agile_core import boundary
 from agile_core.assign import assign
-from agile_core.deviation import (ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
+from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
                                   outcome_samples, realize_details)
 from agile_core.errors import AgileError, UnknownNameError, UsageError
 from agile_core.geometry import parse_target_pose, yaw_deg
@@ -62,6 +62,17 @@ def nominal_for(task, policy: Path | None = None, registry: Registry | None = No
         raise AgileError(f"--policy {policy}: the learning plugin returned {type(path).__name__}, "
                          "not a NominalPath in the part frame")
     return path
+
+
+def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: np.ndarray) -> Fit | None:
+    """The fit the nominal path goes into: its depth below the part's mouth (part frame: mouth at z = 0, +z out)."""
+    if nominal_part.frame != "part":
+        return None
+    T_pa = np.asarray(boundary.call_plugin(f"task '{task.name}' T_part_assembled", lambda: task.T_part_assembled))
+    tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
+    return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
+               radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
+               axis_world=-np.asarray(T_world_part, dtype=float)[:3, 2])
 
 
 def _pose_summary(T: np.ndarray) -> TargetPose:
@@ -149,12 +160,14 @@ class Cell:
         clearance_m = float(boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m))
         try:
             real = realize_details([r.spec for r in self.robots], paths, models, model=realization,
-                                   localization_m=localization_mm * 1e-3, clearance_m=clearance_m)
+                                   localization_m=localization_mm * 1e-3, clearance_m=clearance_m,
+                                   fit=task_fit(task, nominal_part, clearance_m, T_world_part))
         except ValueError as exc:
             raise AgileError(f"task '{task.name}', Δx model '{realization}': {exc}") from None
         candidates = [
             Candidate(spec=r.spec, path=p, dx_m=np.asarray(d.dx_m, dtype=float), feasible=p.feasible,
-                      reasons=list(p.reasons) + ([d.sources["note"]] if "note" in d.sources else []))
+                      reasons=list(p.reasons) + ([d.sources["note"]] if "note" in d.sources else []),
+                      offset_m=d.offset_m)
             for r, p, d in zip(self.robots, paths, real)
         ]
         samples = outcome_samples([r.spec.name for r in self.robots], real, realization)

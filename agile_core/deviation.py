@@ -73,6 +73,11 @@ CHI3_MEAN = 2.0 * np.sqrt(2.0 / np.pi)
 CHI3_STD = np.sqrt(3.0 - CHI3_MEAN**2)
 RP_PER_SIGMA = CHI3_MEAN + 3.0 * CHI3_STD  # ≈ 3.616
 
+# The cell's contact and controller figures the physics check simulates (one source of truth: it imports them).
+CONTACT_FRICTION = 0.3  # sliding friction of object on part (machined metal / hard plastic, dry)
+ROT_LEVER_M = 0.15  # the controller's rotational stiffness k_r = k · L²: a tip push and a tilt of the tool cost alike
+STALL_DEPTH_CELLS = 256  # insertion depths the quasi-static stall balance is evaluated at (D / 255 apart)
+
 N_OUTCOME_SAMPLES = 4000
 OUTCOME_SEED = 20261215
 TIE_N = 1e-3  # predicted forces closer than this (N) are the same outcome (the physics check's tie)
@@ -153,6 +158,7 @@ class Realization:
     error_m: np.ndarray  # (n,) the error whose force dx normalizes (paper: x; physical: expected interference)
     dx_m: np.ndarray  # (n,)
     sources: dict = field(default_factory=dict)  # per source, its value in the model's units (for reports)
+    offset_m: np.ndarray | None = None  # (n, 3) expected displacement of the tip off the solved path, world
 
 
 def configuration_realization(
@@ -196,22 +202,144 @@ def tip_jacobian(J_flange: np.ndarray, r_flange_tip_world_m: np.ndarray) -> np.n
     return J
 
 
-def friction_force_n(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Tip force (N) that joint Coulomb friction resists, per point, averaged over k unit directions.
+def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations: np.ndarray,
+                   tilts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """What joint Coulomb friction resists at the tip, per point: forces (n, k) N and torques (n, m) N·m.
 
-    J_tip (n, 6, dof), frictionloss (dof,) N·m, directions (n, k, 3) ->
-    (n,) mean over k of ``Σ_j f_j |(J⁺ [u; 0])_j|`` (least-norm joint motion with the orientation held).
+    J_tip (n, 6, dof), frictionloss (dof,) N·m, translations (n, k, 3) and tilt axes (n, m, 3) unit vectors.
+    For a unit tip motion ``w`` (a translation ``[u; 0]`` with the orientation held, or a rotation ``[0; u]``
+    with the tip held) the least-norm joint motion is ``J⁺ w`` and the friction it meets is
+    ``Σ_j f_j |(J⁺ w)_j|`` (virtual work).
     """
-    # least-norm joint motion J⁺ [u; 0] = Jᵀ (J Jᵀ)⁻¹ [u; 0] (J has full row rank away from singularities)
+    n, k = translations.shape[:2]
+    # least-norm joint motion J⁺ w = Jᵀ (J Jᵀ)⁻¹ w (J has full row rank away from singularities)
     JJt = J_tip @ np.swapaxes(J_tip, 1, 2) + 1e-12 * np.eye(6)  # (n, 6, 6)
-    rhs = np.zeros((len(J_tip), 6, directions.shape[1]))
-    rhs[:, :3, :] = np.swapaxes(directions, 1, 2)
-    qdot = np.swapaxes(np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, rhs), 1, 2)  # (n, k, dof)
-    return (np.abs(qdot) @ np.asarray(frictionloss_nm, dtype=float)).mean(axis=1)
+    rhs = np.zeros((n, 6, k + tilts.shape[1]))
+    rhs[:, :3, :k] = np.swapaxes(translations, 1, 2)
+    rhs[:, 3:, k:] = np.swapaxes(tilts, 1, 2)
+    qdot = np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, rhs)  # (n, dof, k + m)
+    work = np.einsum("ndk,d->nk", np.abs(qdot), np.asarray(frictionloss_nm, dtype=float))
+    return work[:, :k], work[:, k:]
+
+
+def friction_force_n(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Tip force (N) that joint friction resists, per point, averaged over the translations ``directions`` (n, k, 3)."""
+    return friction_terms(J_tip, frictionloss_nm, directions, np.zeros((len(J_tip), 0, 3)))[0].mean(axis=1)
+
+
+def friction_lag_wrench(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """(n, 6) tip wrench [N; N·m] the impedance must hold against joint Coulomb friction, moving along (n, 3).
+
+    Moving the tip along ``u`` with the orientation held turns the joints by ``q̇ = J⁺ [u; 0]``; friction
+    resists each with ``f_j sign(q̇_j)``; quasi-static, the impedance balances it with the least-squares tip
+    wrench ``w = (J Jᵀ)⁻¹ J (f ⊙ sign(q̇))`` (a 7-dof arm's null-space posture takes the rest). ``K⁻¹ w`` is
+    the lag the friction leaves: along ``u`` it is the dead band ``Σ_j f_j |(J⁺ [u; 0])_j| / k`` (virtual work),
+    and its moment part is the tilt the tool trails with.
+    """
+    n = len(J_tip)
+    JJt = J_tip @ np.swapaxes(J_tip, 1, 2) + 1e-12 * np.eye(6)  # (n, 6, 6)
+    v = np.zeros((n, 6, 1))
+    v[:, :3, 0] = directions
+    qdot = np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, v)  # (n, dof, 1)
+    tau = np.asarray(frictionloss_nm, dtype=float)[None, :, None] * np.sign(qdot)
+    return np.linalg.solve(JJt, J_tip @ tau)[:, :, 0]
+
+
+@lru_cache(maxsize=1)
+def _polar_normal_2d() -> tuple[np.ndarray, np.ndarray]:
+    """A product rule for a 2-D standard normal: ((K, 2) nodes, (K,) weights summing to 1), read-only.
+
+    Radially Gauss-Laguerre in ``s = |z|²/2`` (32 nodes, out to |z| ≈ 15: the far tail a small error has in a
+    fit stays positive), evenly spaced angles (24). Symmetric under the angle step and under z -> -z, so the
+    mean of a convex function of ``μ + σ z`` is non-decreasing in σ and |μ|: the model's monotonicity survives.
+    """
+    s, w = np.polynomial.laguerre.laggauss(32)
+    phi = np.arange(24) * (2.0 * np.pi / 24)
+    r = np.sqrt(2.0 * s)
+    z = (r[:, None, None] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)[None]).reshape(-1, 2)
+    weights = np.repeat(w / w.sum() / len(phi), len(phi))
+    z.flags.writeable = weights.flags.writeable = False
+    return z, weights
+
+
+def expected_interference_offset_m(offset_m, sigma_m, radial_clearance_m) -> np.ndarray:
+    """``E[max(0, |μ + e| − c)]`` for ``e ~ N(0, σ² I₂)`` and a lateral offset ``μ`` of length ``offset_m`` (n,).
+
+    By the rule of :func:`_polar_normal_2d` (the Rice distribution has no closed form for this mean; at
+    μ = 0 it is within 0.2 % of :func:`expected_interference_m` where the mean is not a far tail).
+    """
+    mu = np.atleast_1d(np.asarray(offset_m, dtype=float))
+    sigma = np.broadcast_to(np.asarray(sigma_m, dtype=float), mu.shape)
+    z, w = _polar_normal_2d()
+    r = np.hypot(mu[:, None] + sigma[:, None] * z[None, :, 0], sigma[:, None] * z[None, :, 1])  # (n, K)
+    return np.maximum(0.0, r - radial_clearance_m) @ w
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The fit a path goes into: how deep each commanded point is in it and what it allows (SI units)."""
+
+    depth_m: np.ndarray  # (n,) commanded insertion depth of the tip below the part's mouth (<= 0: outside the fit)
+    engaged_m: float  # D: the depth of the assembled pose
+    radial_clearance_m: float  # c_r: half the diametral clearance
+    success_tolerance_m: float  # a stall shorter than this still counts as assembled
+    axis_world: np.ndarray | None = None  # (3,) unit direction into the part (world); None: the path's own motion
+    friction: float = CONTACT_FRICTION  # μ of object on part
+
+    @property
+    def diametral_clearance_m(self) -> float:
+        return 2.0 * self.radial_clearance_m
+
+
+def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_friction_nm: np.ndarray,
+          onset_m: np.ndarray, k_rot_nm_per_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Quasi-static stall of a compliantly held peg (Whitney's two-point contact): (stall depth m, force N), (S, n).
+
+    At commanded depth ``ℓ_cmd(t)`` the impedance pushes the tip at depth ℓ with ``k (ℓ_cmd − ℓ) − F_a`` (its own
+    axial joint friction ``F_a`` subtracted). A tilt left by the joint friction makes two-point contact from the
+    depth ``ℓ₀`` (``onset_m``, (S,) one per tilt: c / θ₀) on; past it the walls must turn the peg against the
+    tilt friction ``τ_f``, helped by the rotational spring at the tilt the bore allows (c / ℓ): a couple
+    ``M(ℓ) = (τ_f − k_r c / ℓ)⁺`` of two normal forces ``M / ℓ`` whose friction ``2 μ M / ℓ`` holds the peg
+    back. The tip stops at the first depth ≥ ℓ₀ where the push no longer beats that friction (or where the
+    push is spent: the free dead band, no contact force); the force the part then holds it with is the push.
+    """
+    D = float(fit.engaged_m)
+    grid = np.linspace(0.0, D, STALL_DEPTH_CELLS)  # (G,)
+    cmd = np.clip(np.asarray(fit.depth_m, dtype=float), 0.0, D)  # (n,)
+    F_a = np.asarray(axial_friction_n, dtype=float)[:, None]  # (n, 1)
+    tau = np.asarray(tilt_friction_nm, dtype=float)[:, None]
+    push = k_n_per_m * (cmd[:, None] - grid[None]) - F_a  # (n, G)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        couple = np.maximum(0.0, tau - k_rot_nm_per_rad * fit.diametral_clearance_m / grid[None])  # (n, G)
+        resist = np.where(grid[None] > 0, 2.0 * fit.friction * couple / grid[None], 0.0)
+    G = len(grid)
+    idx = np.arange(G)
+    free = np.where(push <= 0, idx, G - 1).min(axis=1)  # (n,) the free dead band (or the end of the fit)
+    stuck = np.where(push <= resist, idx, G)  # (n, G)
+    next_stuck = np.minimum.accumulate(stuck[:, ::-1], axis=1)[:, ::-1]  # (n, G): first stuck index >= i
+    with np.errstate(invalid="ignore"):
+        i0 = np.ceil(np.asarray(onset_m, dtype=float) / max(D, 1e-300) * (G - 1))  # (S,)
+    i0 = np.clip(np.nan_to_num(i0, nan=G, posinf=G), 0, G).astype(int)
+    two_point = np.where(i0[:, None] < G, next_stuck[:, np.minimum(i0, G - 1)].T, G)  # (S, n)
+    at = np.minimum(free[None], two_point)  # (S, n)
+    depth = np.minimum(grid[at], cmd[None])
+    force = np.maximum(0.0, np.take_along_axis(push, at.T, axis=1).T)
+    force = np.where(at < free[None], force, 0.0)
+    return depth, force
 
 
 NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_frictionloss_nm(), YAML without "
                     "'joint_frictionloss_nm: [...]' N·m per joint): the physical Δx counts no friction tracking error")
+
+
+def jam_note(sources: dict) -> str:
+    """The reason a robot is predicted to jam, in the user's units."""
+    fit = sources["fit"]
+    return (f"predicted to jam {sources['stall_short_mm']:.1f} mm short of the assembled pose (tolerance "
+            f"{fit.success_tolerance_m * 1e3:.3g} mm): it trails a tilt of {sources['tilt_rad'] * 1e3:.1f} mrad "
+            f"into a fit that admits {sources['bore_tilt_rad'] * 1e3:.1f} mrad, and its joint friction "
+            f"({sources['tilt_friction_nm'][-1]:.2f} N·m against the tilt) holds the peg in two-point contact; "
+            f"a stiffer setting or an arm with less joint friction inserts")
 
 
 def joint_frictionloss_nm(spec, robot_model, required: bool = True) -> np.ndarray | None:
@@ -243,22 +371,52 @@ def physical_realization(
     repeatability_m: float,
     localization_m: float,
     radial_clearance_m: float,
-    friction_force_n_: np.ndarray,
+    trail_m: np.ndarray,
     k_ref_n_per_m: float,
+    fit: Fit | None = None,
+    axial_friction_n: np.ndarray | None = None,
+    tilt_friction_nm: np.ndarray | None = None,
+    tilt_rad: float = 0.0,
 ) -> Realization:
-    """The ``physical`` model of one robot (module docstring) from its figures; (n,) friction force per point."""
-    F_f = np.asarray(friction_force_n_, dtype=float)
-    e_f = F_f / k_n_per_m  # (n,) friction dead band
+    """The ``physical`` model of one robot (module docstring) from its figures, per path point (n,).
+
+    ``trail_m``: the lateral lag joint friction leaves behind the commanded motion; ``fit`` None: every point
+    is in the fit and nothing stalls (the bare lateral model); ``axial_friction_n`` (n,) the friction force
+    along the fit's axis, ``tilt_friction_nm`` (n,) the torque that resists turning the tool, ``tilt_rad`` the
+    tilt the tool trails with as it goes in (at the assembled posture).
+    """
+    trail = np.asarray(trail_m, dtype=float)
+    n = len(trail)
     s_rep = float(sigma_from_repeatability_m(repeatability_m))
-    sigma = np.sqrt(localization_m**2 + s_rep**2 + (0.5 * e_f) ** 2)  # (n,)
-    interference = expected_interference_m(sigma, radial_clearance_m)
-    force = k_n_per_m * interference
-    return Realization(
-        np.full(len(F_f), float(k_n_per_m)), interference, force / k_ref_n_per_m,
-        {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
-         "friction_force_n": F_f, "tracking_error_mm": e_f * 1e3, "lateral_sigma_mm": sigma * 1e3,
-         "radial_clearance_mm": radial_clearance_m * 1e3, "hold_force_n": force},
-    )
+    sigma = float(np.hypot(localization_m, s_rep))
+    interference = expected_interference_offset_m(trail, sigma, radial_clearance_m)
+    lateral = k_n_per_m * interference
+    sources = {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
+               "trail_mm": trail * 1e3, "lateral_sigma_mm": sigma * 1e3,
+               "radial_clearance_mm": radial_clearance_m * 1e3, "lateral_force_n": lateral}
+    force = lateral
+    if fit is not None:
+        k_rot = k_n_per_m * ROT_LEVER_M**2
+        F_a = np.zeros(n) if axial_friction_n is None else np.asarray(axial_friction_n, dtype=float)
+        tau = np.zeros(n) if tilt_friction_nm is None else np.asarray(tilt_friction_nm, dtype=float)
+        # two-point contact from the depth where the bore no longer admits the trailing tilt
+        onset = np.array([fit.diametral_clearance_m / tilt_rad if tilt_rad > 0 else np.inf])
+        depth, axial = stall(fit, k_n_per_m, F_a, tau, onset, k_rot)  # (1, n)
+        free = stall(fit, k_n_per_m, F_a, tau, np.array([np.inf]), k_rot)[0][0]  # (n,) the free dead band only
+        lateral = np.where(np.asarray(fit.depth_m, dtype=float) > 0, lateral, 0.0)  # no contact above the mouth
+        axial_mean = axial.mean(axis=0)
+        force = np.hypot(lateral, axial_mean)  # perpendicular components
+        short = fit.engaged_m - depth[:, -1]
+        sources.update({"lateral_force_n": lateral, "axial_force_n": axial_mean, "axial_friction_n": F_a,
+                        "tilt_friction_nm": tau, "tilt_rad": float(tilt_rad),
+                        "bore_tilt_rad": fit.diametral_clearance_m / fit.engaged_m, "fit": fit,
+                        "stall_short_mm": float(np.median(short) * 1e3),
+                        # how far short of where it would stop without the jam the tip is expected to stay (m)
+                        "stall_lag_m": np.maximum(0.0, free[None] - depth).mean(axis=0),
+                        "predicted_success": float(np.mean(short <= fit.success_tolerance_m)),
+                        "k_rot_nm_per_rad": k_rot})
+    sources["hold_force_n"] = force
+    return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources)
 
 
 def canonical_model(model: str) -> str:
@@ -277,8 +435,13 @@ def realize_details(
     direction_world: np.ndarray | None = None,
     localization_m: float = 0.0,
     clearance_m: float | None = None,
+    fit: Fit | None = None,
 ) -> list[Realization]:
-    """Like :func:`realize`, with the stiffness, error and sources behind each dx."""
+    """Like :func:`realize`, with the stiffness, error and sources behind each dx.
+
+    ``fit`` (``physical`` only): the commanded depth of every path point in the fit; contact forces only
+    inside it, and the stall balance. None: every point counts as in the fit and nothing stalls.
+    """
     if not (np.isfinite(localization_m) and localization_m >= 0):
         raise ValueError(f"localization error must be a finite length >= 0 m, got {localization_m!r}")
     model = canonical_model(model)
@@ -292,6 +455,8 @@ def realize_details(
         )
     if model == "physical" and not (clearance_m is not None and np.isfinite(clearance_m) and clearance_m >= 0):
         raise ValueError(f"the physical model needs the task's diametral clearance (>= 0 m), got {clearance_m!r}")
+    if fit is not None and not (np.isfinite(fit.engaged_m) and fit.engaged_m > 0):
+        fit = None  # a path that never enters the part (depth <= 0 at its end): no fit to stall in
     k = np.array([s.stiffness_n_per_m for s in specs], dtype=float)
     x = np.array([s.repeatability_mm for s in specs], dtype=float) * 1e-3
     k_ref = float(k.mean())
@@ -311,7 +476,10 @@ def realize_details(
         if path is None:
             raise ValueError(f"robot '{spec.name}': the {model} model needs the robot's solved path")
         rm = robot_models[i]
-        if d_given is not None:
+        if fit is not None and fit.axis_world is not None:
+            # In the fit the bore sets the directions: across it and along it, whatever the last small motion was.
+            d = np.broadcast_to(_unit(np.asarray(fit.axis_world, dtype=float), "fit axis"), (n, 3))
+        elif d_given is not None:
             if d_given.shape not in ((n, 3), (3,)):
                 raise ValueError(f"direction_world has shape {d_given.shape}; expected ({n}, 3) or (3,)")
             d = np.broadcast_to(_unit(d_given, "direction_world"), (n, 3))
@@ -322,12 +490,24 @@ def realize_details(
             c_r = 0.5 * float(clearance_m or 0.0)  # checked above
             f = joint_frictionloss_nm(spec, rm, required=False)
             if f is None:  # the documented fallback: no friction term, said in the robot's reasons
-                r = physical_realization(k[i], x[i], localization_m, c_r, np.zeros(n), k_ref)
+                r = physical_realization(k[i], x[i], localization_m, c_r, np.zeros(n), k_ref, fit=fit)
                 r.sources["note"] = NO_FRICTION_NOTE
             else:
                 J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
-                r = physical_realization(k[i], x[i], localization_m, c_r,
-                                         friction_force_n(J_tip, f, lateral_basis(d)), k_ref)
+                # The tip trails the command by the friction dead band along the last motion (Coulomb friction
+                # under a spring); across the fit's axis that lag is a lateral error, along it the stall's F_a.
+                move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
+                forces, torques = friction_terms(J_tip, f, np.stack([move, d], axis=1), lateral_basis(d))
+                across = np.linalg.norm(move - np.sum(move * d, axis=1, keepdims=True) * d, axis=1)
+                w = friction_lag_wrench(J_tip[-1:], f, d[-1:])[0]  # going in, at the assembled posture
+                moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
+                r = physical_realization(k[i], x[i], localization_m, c_r, forces[:, 0] / k[i] * across, k_ref,
+                                         fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
+                                         tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2))
+                if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
+                    r.offset_m = -r.sources["stall_lag_m"][:, None] * d
+                    if r.sources["predicted_success"] < 0.5:
+                        r.sources["note"] = jam_note(r.sources)
             out.append(r)
             continue
         T_ref = rm.fk(rm.q_home)
@@ -349,6 +529,7 @@ def realize(
     direction_world: np.ndarray | None = None,
     localization_m: float = 0.0,
     clearance_m: float | None = None,
+    fit: Fit | None = None,
 ) -> list[np.ndarray]:
     """Per robot, (n,) dx_m along its path.
 
@@ -359,10 +540,10 @@ def realize(
     ``direction_world``: (n, 3) or (3,) direction of motion / insertion axis,
     default from each path's object positions; ``localization_m``: the cell's
     part-localization error (1 σ per axis); ``clearance_m``: the task's
-    diametral clearance (``physical``).
+    diametral clearance (``physical``); ``fit``: the path's depth in the fit (``physical``).
     """
     return [r.dx_m for r in realize_details(candidates_specs, robot_paths, robot_models, model, direction_world,
-                                            localization_m, clearance_m)]
+                                            localization_m, clearance_m, fit)]
 
 
 def _robot_rng(name: str) -> np.random.Generator:
@@ -371,8 +552,8 @@ def _robot_rng(name: str) -> np.random.Generator:
 
 @lru_cache(maxsize=8)
 def _shared_draws(n_samples: int) -> np.ndarray:
-    """(2, S, 2) the draws every robot shares: localization, friction-offset direction (read-only, cached)."""
-    d = np.random.default_rng(OUTCOME_SEED).standard_normal((2, n_samples, 2))
+    """(1, S, 2) the draws every robot shares: the localization error (read-only, cached)."""
+    d = np.random.default_rng(OUTCOME_SEED).standard_normal((1, n_samples, 2))
     d.flags.writeable = False
     return d
 
@@ -406,7 +587,7 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
     Deterministic: fixed seeds (the shared stream and one per robot name).
     """
     model = canonical_model(model)
-    shared, shared_path = _shared_draws(n_samples)
+    (shared,) = _shared_draws(n_samples)
     out = {}
     for name, r in zip(names, realizations):
         own = _own_draws(name, n_samples)
@@ -414,12 +595,19 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
             src = r.sources
             loc = src["localization_sigma_mm"] * 1e-3
             rep = src["repeatability_sigma_mm"] * 1e-3
-            fric = 0.5 * src["tracking_error_mm"][-1] * 1e-3
-            # The friction offset lags along the motion history, which is the same path for every robot: its
-            # direction draw is shared, its size is the robot's own dead band.
-            e = loc * shared + rep * own[0] + fric * shared_path  # (S, 2)
+            # The friction lag trails the last motion, the same path for every robot: one shared direction.
+            e = loc * shared + rep * own[0] + np.array([src["trail_mm"][-1] * 1e-3, 0.0])  # (S, 2)
             c = src["radial_clearance_mm"] * 1e-3
-            out[name] = r.stiffness_n_per_m[-1] * np.maximum(0.0, np.linalg.norm(e, axis=1) - c)
+            k = float(r.stiffness_n_per_m[-1])
+            force = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - c)
+            fit = src.get("fit")
+            if fit is not None:
+                # The stall is the same on every part; a part it does not assemble is no outcome to win with
+                # (the physics: success first).
+                force = np.hypot(force, src["axial_force_n"][-1])
+                if src["predicted_success"] < 0.5:
+                    force = np.full_like(force, np.inf)
+            out[name] = force
         else:
             F = float(r.stiffness_n_per_m[-1] * r.error_m[-1])
             out[name] = F * np.linalg.norm(own[0], axis=1)
@@ -432,6 +620,9 @@ def best_outcome_probability(samples: np.ndarray, tie: float = 0.0) -> np.ndarra
     Outcomes within ``tie`` of a draw's best share that draw equally. Sums to 1.
     """
     X = np.asarray(samples, dtype=float)
+    X = X[:, np.isfinite(X).any(axis=0)]  # draws no robot succeeds in decide nothing (as in the physics)
+    if X.shape[1] == 0:
+        return np.full(len(X), 1.0 / max(1, len(X)))
     best = X <= X.min(axis=0, keepdims=True) + tie  # (R, S)
     return (best / best.sum(axis=0, keepdims=True)).mean(axis=1)
 

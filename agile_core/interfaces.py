@@ -112,6 +112,7 @@ class Candidate:
     dx_m: np.ndarray  # (n,) force-normalized displacement error per path point (eqs. 4-6)
     feasible: bool = True
     reasons: list[str] = field(default_factory=list)
+    offset_m: np.ndarray | None = None  # (n, 3) expected displacement of the tip off its path, world (e.g. a stall)
 
     @property
     def name(self) -> str:
@@ -119,8 +120,11 @@ class Candidate:
 
     @property
     def positions_m(self) -> np.ndarray | None:
-        """(n, 3) realized object positions in the world, or None."""
-        return None if self.path is None else self.path.T_world_object[:, :3, 3]
+        """(n, 3) realized object positions in the world (the solved path plus ``offset_m``), or None."""
+        if self.path is None:
+            return None
+        p = self.path.T_world_object[:, :3, 3]
+        return p if self.offset_m is None else p + self.offset_m
 
 
 class Score(BaseModel):

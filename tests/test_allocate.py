@@ -75,13 +75,32 @@ def _panda_base(cell):
 
 
 def test_dropin_robot_that_is_more_compliant_and_accurate_wins(tmp_path, cell):
-    base = _panda_base(cell)
+    """A soft arm with little joint friction (UR5e's 0.01 N·m) presses least: it wins (the physics: ur5e_600)."""
+    base = next(r.spec for r in cell.robots if r.spec.name == "ur5e").base
     (tmp_path / "soft.yaml").write_text(
-        ROBOT.format(name="soft_panda", model="Panda", k=1000, x=0.05, pos=base.pos_m, yaw=base.rpy_deg[2])
+        ROBOT.format(name="soft_ur5e", model="UR5e", k=800, x=0.05, pos=base.pos_m, yaw=base.rpy_deg[2])
     )
     report = allocate("peg_in_hole", robots_dir=[tmp_path])
-    assert report.chosen == "soft_panda"
-    assert {r.name for r in report.robots} == {*PAPER_ROBOTS, "soft_panda"}
+    assert report.chosen == "soft_ur5e"
+    assert {r.name for r in report.robots} == {*PAPER_ROBOTS, "soft_ur5e"}
+
+
+def test_a_soft_arm_with_joint_friction_is_predicted_to_jam_in_a_deep_fit(tmp_path, cell):
+    """Panda at 1000 N/m trails a tilt the 20 mm bore does not admit and jams (the physics: 0 of 8 runs);
+    the shallow screw (8 mm engaged, 0.025 rad admitted) it still drives home."""
+    base = _panda_base(cell)
+    (tmp_path / "soft.yaml").write_text(
+        ROBOT.format(name="soft_panda", model="Panda", k=1000, x=0.1, pos=base.pos_m, yaw=base.rpy_deg[2])
+    )
+    peg = allocate("peg_in_hole", robots_dir=[tmp_path])
+    by = {r.name: r for r in peg.robots}
+    assert peg.chosen != "soft_panda"
+    assert by["soft_panda"].score > max(by[n].score for n in PAPER_ROBOTS)
+    assert by["soft_panda"].probability == pytest.approx(0.0, abs=1e-9)
+    assert any("jam" in reason for reason in by["soft_panda"].reasons), by["soft_panda"].reasons
+    screw = {r.name: r for r in allocate("screwing", robots_dir=[tmp_path]).robots}
+    assert not any("jam" in reason for reason in screw["soft_panda"].reasons)
+    assert screw["soft_panda"].score < screw["panda"].score
 
 
 def test_unreachable_robot_is_excluded_with_its_reason(tmp_path):

@@ -135,18 +135,88 @@ def test_physical_dx_strictly_increases_in_every_source_from_0_01_to_5_mm():
 
     sweep = np.geomspace(0.01e-3, 5e-3, 30)
     base = dict(k_n_per_m=1500.0, repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
-                friction_force_n_=np.array([0.6]), k_ref_n_per_m=2000.0)
+                trail_m=np.array([0.2e-3]), k_ref_n_per_m=2000.0)
     for key in ("localization_m", "repeatability_m"):
         dx = [physical_realization(**{**base, key: v}).dx_m[0] for v in sweep]
         assert np.all(np.diff(dx) > 0), key
-    # the friction tracking error e_f = F_f / k, swept through F_f at fixed k
-    dx = [physical_realization(**{**base, "friction_force_n_": np.array([e * 1500.0])}).dx_m[0] for e in sweep]
+    # the friction trail behind the last motion
+    dx = [physical_realization(**{**base, "trail_m": np.array([e])}).dx_m[0] for e in sweep]
     assert np.all(np.diff(dx) > 0)
     # a 2x larger shared error gives a visibly larger hold force, at any size
     for v in (0.01e-3, 0.1e-3, 1e-3, 2.5e-3):
         a, b = (physical_realization(**{**base, "localization_m": x, "repeatability_m": 0.0,
-                                        "friction_force_n_": np.array([0.0])}).dx_m[0] for x in (v, 2 * v))
+                                        "trail_m": np.array([0.0])}).dx_m[0] for x in (v, 2 * v))
         assert b > 1.5 * a
+
+
+def _fit(depth_mm, engaged_mm=20.0, clearance_mm=0.2, tol_mm=2.0):
+    from agile_core.deviation import Fit
+
+    return Fit(np.asarray(depth_mm, dtype=float) * 1e-3, engaged_mm * 1e-3, 0.5 * clearance_mm * 1e-3, tol_mm * 1e-3)
+
+
+def test_stall_is_whitneys_two_point_force_balance():
+    """Where the tip stops, the push k (D - l) - F_a equals the wall friction 2 mu (tau - k_r c / l) / l."""
+    from agile_core.deviation import CONTACT_FRICTION, stall
+
+    k, F_a, tau, k_r = 600.0, 0.5, 0.34, 600.0 * 0.15**2
+    fit = _fit([20.0])
+    depth, force = stall(fit, k, np.array([F_a]), np.array([tau]), np.array([5e-3]), k_r)
+    l = float(depth[0, 0])
+    push = k * (20e-3 - l) - F_a
+    resist = 2 * CONTACT_FRICTION * (tau - k_r * 0.2e-3 / l) / l
+    step = 20e-3 / 255
+    assert 5e-3 <= l < 20e-3 - 2e-3  # a soft arm jams short of the tolerance
+    assert resist >= push > 2 * CONTACT_FRICTION * (tau - k_r * 0.2e-3 / (l - step)) / (l - step) - k * step
+    assert force[0, 0] == pytest.approx(push)
+
+
+def test_no_tilt_friction_or_no_tilt_means_no_stall_force():
+    from agile_core.deviation import stall
+
+    fit = _fit(np.linspace(-5, 20, 11))
+    k_r = 1500.0 * 0.15**2
+    for tau, onset in ((0.0, np.array([1e-3])), (0.34, np.array([np.inf]))):
+        depth, force = stall(fit, 1500.0, np.full(11, 0.3), np.full(11, tau), onset, k_r)
+        assert np.all(force == 0.0)
+        # only the free dead band F_a / k is left
+        assert depth[0, -1] == pytest.approx(20e-3 - 0.3 / 1500.0, abs=20e-3 / 255)
+
+
+def test_stall_gets_worse_with_friction_and_better_with_stiffness():
+    from agile_core.deviation import stall
+
+    fit, onset = _fit([20.0]), np.array([4e-3])
+    depth_tau = [stall(fit, 1000.0, np.array([0.3]), np.array([t]), onset, 22.5)[0][0, 0] for t in (0.2, 0.3, 0.5, 1.0)]
+    assert np.all(np.diff(depth_tau) <= 0) and depth_tau[-1] < depth_tau[0]
+    depth_k = [stall(fit, k, np.array([0.3]), np.array([0.4]), onset, k * 0.0225)[0][0, 0] for k in (600, 1000, 3000)]
+    assert np.all(np.diff(depth_k) >= 0) and depth_k[-1] > depth_k[0]
+
+
+def test_contact_force_only_inside_the_fit():
+    from agile_core.deviation import physical_realization
+
+    fit = _fit([-10.0, -1.0, 0.5, 10.0, 20.0])
+    r = physical_realization(1500.0, 0.1e-3, 0.3e-3, 0.1e-3, np.zeros(5), 2000.0, fit=fit,
+                             axial_friction_n=np.full(5, 0.3), tilt_friction_nm=np.full(5, 0.05))
+    assert r.dx_m[0] == r.dx_m[1] == 0.0
+    assert np.all(r.dx_m[2:] > 0)
+
+
+def test_a_robot_that_jams_wins_no_outcome_draw():
+    """Success first, as the physics ranks: a stall beyond the tolerance is no outcome to win with."""
+    from agile_core.deviation import outcome_samples, physical_realization
+
+    fit = _fit(np.linspace(0, 20, 8))
+    kw = dict(repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=0.1e-3, trail_m=np.zeros(8),
+              k_ref_n_per_m=1000.0, fit=fit, axial_friction_n=np.full(8, 0.3))
+    # trailing tilt 0.037 rad >> the bore's c / D = 0.01: two-point contact early, and it jams
+    soft = physical_realization(600.0, tilt_friction_nm=np.full(8, 0.5), tilt_rad=0.037, **kw)
+    firm = physical_realization(2000.0, tilt_friction_nm=np.full(8, 0.05), tilt_rad=0.001, **kw)
+    assert soft.sources["predicted_success"] == 0.0 and firm.sources["predicted_success"] == 1.0
+    assert soft.sources["stall_short_mm"] > 2.0 and soft.offset_m is None  # the offset is set with the path's axis
+    s = outcome_samples(["soft", "firm"], [soft, firm], "physical")
+    assert not np.isfinite(s["soft"]).any() and np.isfinite(s["firm"]).all()
 
 
 def test_expected_interference_matches_a_monte_carlo_rayleigh():
@@ -181,13 +251,19 @@ def test_physical_model_on_real_paths_uses_the_posture(paper_robots):
     from agile_core.cell import Cell
 
     run = Cell().run("peg_in_hole")
+    from agile_core.cell import task_fit
+
+    run_fit = task_fit(run.task, run.task.nominal_path(), run.task.clearance_m, run.T_world_part)
     real = realize_details([r.spec for r in run.robots], run.paths, run.models, "physical", localization_m=0.3e-3,
-                           clearance_m=run.task.clearance_m)
-    F = {r.spec.name: x.sources["friction_force_n"] for r, x in zip(run.robots, real)}
-    assert F["ur5e"].max() < 0.2 * F["panda"].min()
+                           clearance_m=run.task.clearance_m, fit=run_fit)
+    F = {r.spec.name: x.sources["axial_friction_n"] for r, x in zip(run.robots, real)}
+    tau = {r.spec.name: x.sources["tilt_friction_nm"] for r, x in zip(run.robots, real)}
+    assert F["ur5e"].max() < 0.2 * F["panda"].min() and tau["ur5e"].max() < 0.2 * tau["panda"].min()
     assert np.ptp(F["panda"]) > 0  # it varies along the path with the posture
+    tilt = {r.spec.name: x.sources["tilt_rad"] for r, x in zip(run.robots, real)}
+    assert tilt["ur5e"] < 0.2 * tilt["panda"] and tilt["panda"] < 0.02  # rad
     for r, x in zip(run.robots, real):
-        np.testing.assert_allclose(x.sources["tracking_error_mm"], F[r.spec.name] / r.spec.stiffness_n_per_m * 1e3)
+        assert np.all(x.sources["lateral_force_n"][run_fit.depth_m <= 0] == 0)  # nothing touches above the mouth
 
 
 def test_outcome_samples_share_the_localization_error():
@@ -205,3 +281,15 @@ def test_outcome_samples_share_the_localization_error():
 def paper_robots():
     specs = {s.name: s for s in (load_robot_file(p) for p in ROBOT_YAMLS)}
     return specs, {n: RobosuiteRobot(s) for n, s in specs.items()}
+
+
+def test_interference_with_a_trail_matches_a_monte_carlo_rice():
+    from agile_core.deviation import expected_interference_m, expected_interference_offset_m
+
+    rng = np.random.default_rng(1)
+    for mu, sigma, c in ((0.25e-3, 0.3e-3, 0.1e-3), (0.6e-3, 0.05e-3, 0.1e-3), (0.0, 0.3e-3, 0.1e-3)):
+        e = rng.normal(0.0, sigma, (400_000, 2)) + [mu, 0.0]
+        mc = np.maximum(0.0, np.linalg.norm(e, axis=1) - c).mean()
+        assert expected_interference_offset_m([mu], sigma, c)[0] == pytest.approx(mc, rel=0.02)
+    assert expected_interference_offset_m([0.0], 0.3e-3, 0.1e-3)[0] == pytest.approx(
+        expected_interference_m(0.3e-3, 0.1e-3), rel=2e-3)

@@ -160,6 +160,14 @@ def block_cells_for(state_cells: int) -> int:
     return max(1, (state_cells - 2) // 2)
 
 
+EDGE_TOL_CELLS = 1e-9  # a point on a cell edge (they are, by design: obs edges cut state cells) goes up, whatever the rounding
+
+
+def edge_floor(x: np.ndarray) -> np.ndarray:
+    """``floor`` that puts a value within :data:`EDGE_TOL_CELLS` below an integer on it (translation-invariant cells)."""
+    return np.floor(np.asarray(x) + EDGE_TOL_CELLS)
+
+
 def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, obs_cells: int,
                  block_cells: int | None = None) -> Windows:
     """Cut an (n, 3) world path (n >= 2, finite; checked by the caller) into windows.
@@ -182,7 +190,7 @@ def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, 
     coords = w[seg_index] + seg_frac[:, None] * (w[seg_index + 1] - w[seg_index])  # (n_sub, 3)
     n_sub = len(coords)
 
-    block = np.floor((coords - coords[0]) / block_m + 0.5)  # (n_sub, 3) path-anchored lattice
+    block = edge_floor((coords - coords[0]) / block_m + 0.5)  # (n_sub, 3) path-anchored lattice
     new = np.any(block[1:] != block[:-1], axis=1)  # (n_sub-1,) point t+1 enters a new block
     starts = np.concatenate([[0], np.nonzero(new)[0] + 1])
     starts = starts[starts < n_sub - 1]  # a window needs at least one step
@@ -200,14 +208,14 @@ def make_windows(positions_m: np.ndarray, cell_size_m: float, state_cells: int, 
     # a stationary coordinate sits mid-cell rather than on an edge (where rounding decides).
     edge0 = coords[0] - 0.5 * cell_size_m  # (3,)
     centre = 0.5 * (ext_min + ext_max)
-    lo = (edge0 + cell_size_m * np.round((centre - edge0) / cell_size_m - 0.5 * state_cells)).T  # (3, W)
+    lo = (edge0 + cell_size_m * edge_floor((centre - edge0) / cell_size_m - 0.5 * state_cells + 0.5)).T  # (3, W)
 
     # Each step's start and end point in its own window's grid (a boundary point is in two windows).
     rel_from = coords[:-1].T - lo[:, window_of]  # (3, T)
     rel_to = coords[1:].T - lo[:, window_of]
-    cell_from = np.clip(np.floor(rel_from / cell_size_m), 0, state_cells - 1).astype(int)
-    cell_to = np.clip(np.floor(rel_to / cell_size_m), 0, state_cells - 1).astype(int)
-    obs_to = np.clip(np.floor(rel_to / c_obs), 0, obs_cells - 1).astype(int)
+    cell_from = np.clip(edge_floor(rel_from / cell_size_m), 0, state_cells - 1).astype(int)
+    cell_to = np.clip(edge_floor(rel_to / cell_size_m), 0, state_cells - 1).astype(int)
+    obs_to = np.clip(edge_floor(rel_to / c_obs), 0, obs_cells - 1).astype(int)
     first_step = np.concatenate([[0], np.cumsum(length)[:-1]])
     cell_start = cell_from[:, first_step]  # a window's first step starts at its first point
 

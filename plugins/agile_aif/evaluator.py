@@ -15,7 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from agile_aif import efe
-from agile_aif.discretize import PLANE_COORDS, Windows, make_windows
+from agile_aif.discretize import PLANE_COORDS, Windows, edge_floor, make_windows
 from agile_core.errors import ConfigError
 from agile_core.deviation import probability_of_best
 from agile_core.evaluation import check_candidate, check_nominal
@@ -232,7 +232,7 @@ class AifEvaluator:
             k, f = win.seg_index[win.start], win.seg_frac[win.start][:, None]
             at_start = p[k] + f * (p[k + 1] - p[k])  # (W, 3)
             rel = win.axes.coords(at_start).T - win.lo_m  # (3, W)
-            cell = np.floor(rel / grid.cell_size_m)
+            cell = edge_floor(rel / grid.cell_size_m)
             bad = (cell < 0) | (cell > grid.state_cells - 1)
             if bad.any():
                 w = int(np.flatnonzero(bad.any(axis=0))[0])
@@ -290,7 +290,7 @@ class AifEvaluator:
         rel_nom = win.coords_m[win.start].T - win.lo_m  # (3, W)
         shift = np.round((rel - rel_nom[None]) / c)
         start_cell = np.clip(win.cell_start[None] + shift, 0, N - 1).astype(int)  # inside (checked in _compute)
-        start_obs = np.clip(np.floor((rel_nom[None] + shift * c) / win.obs_cell_size_m), 0, M - 1).astype(int)
+        start_obs = np.clip(edge_floor((rel_nom[None] + shift * c) / win.obs_cell_size_m), 0, M - 1).astype(int)
         dx_a = np.stack(dxs)  # (R, n)
         if (dx_a == dx_a[:, :1]).all():  # static model: one width per robot
             sigma_start = sigma_step = np.repeat(self._cells(dx_a[:, 0], c), 3)[:, None]  # (R*3, 1)

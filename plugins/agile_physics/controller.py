@@ -25,7 +25,9 @@ from functools import cached_property
 
 import numpy as np
 
-DEFAULT_ROT_LEVER_M = 0.15  # k_r = k_t * lever^2: the tool's lever, so a tip push and a tilt cost alike
+from agile_core.deviation import ROT_LEVER_M
+
+DEFAULT_ROT_LEVER_M = ROT_LEVER_M  # k_r = k_t * lever^2 (agile_core.deviation: the model counts the same k_r)
 DEFAULT_POSTURE_STIFFNESS_NM_PER_RAD = 10.0
 
 

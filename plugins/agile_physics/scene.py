@@ -28,13 +28,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from agile_core.deviation import CONTACT_FRICTION
 from agile_core.errors import ConfigError
 from agile_core.geometry import quat_wxyz_from_matrix
 from agile_physics.quiet import import_robosuite
 
 HAND_BODY = "right_hand"  # robosuite's end-effector body of every single-arm manipulator
 PREFIX = "robot0_"
-DEFAULT_FRICTION = 0.3  # sliding friction of object/part (machined metal / hard plastic, dry)
+DEFAULT_FRICTION = CONTACT_FRICTION  # object/part sliding friction: the one figure the deviation model also uses
 DEFAULT_CHAMFER_M = 0.001  # 45° lead-in on the object's tip edge: errors up to ~1 mm are guided into the fit
 
 _GEOM_TYPES = {
