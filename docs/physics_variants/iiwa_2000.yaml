@@ -1,0 +1,12 @@
+# Physics-validation variant (added 2026-12-17, second round: predictions of the final model recorded in docs/physics_prereg/ before its first run): iiwa at 2000 N/m, ±0.1 mm
+name: iiwa_2000
+model: robosuite:IIWA
+stiffness_n_per_m: 2000
+repeatability_mm: 0.1
+base:
+  pos_m: [0.0, 0.6, 0.0]
+  rpy_deg: [0, 0, -90]
+tool:
+  pos_m: [0.0, 0.0, 0.1]
+  rpy_deg: [0, 0, 0]
+description: iiwa at 2000 N/m, ±0.1 mm
