@@ -8,6 +8,7 @@ Python API mirroring ``agile allocate``.
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -25,6 +26,22 @@ from agile_core.registry import Registry, default_registry
 from agile_core.report import AllocationReport, AssignmentEntry, AssignmentReport, RobotReport, TargetPose
 from agile_core.robot_context import DEFAULT_TARGET_POSE, reach_nominal, target_pose_matrix
 from agile_core.robots import LoadedRobot, load_robots, select_robots
+
+
+PATH_CACHE_SIZE = 64  # solved paths a cell keeps (a task among a few robots at a few target poses)
+
+
+class BoundedCache(OrderedDict):
+    """A dict that forgets its oldest entries beyond ``size``."""
+
+    def __init__(self, size: int):
+        super().__init__()
+        self.size = size
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        while len(self) > self.size:
+            self.popitem(last=False)
 
 
 def default_T_world_part() -> np.ndarray:
@@ -105,6 +122,7 @@ class Cell:
         self.robots = select_robots(loaded, robots)
         self._models: dict[str, Any] = {}
         self._evaluators: dict[tuple, Any] = {}
+        self._paths: BoundedCache = BoundedCache(PATH_CACHE_SIZE)  # solved IK paths (reach_nominal's cache)
 
     def model(self, robot: LoadedRobot):
         if robot.spec.name not in self._models:
@@ -153,7 +171,7 @@ class Cell:
         nominal_part = nominal if nominal is not None else nominal_for(task, policy, self.registry)
         models = [self.model(r) for r in self.robots]
         solved = reach_nominal(nominal_part, task.T_object_grasp, self.robots, T_world_part, self.registry,
-                               models=models, spin_free=bool(task.spins_tool))
+                               models=models, spin_free=bool(task.spins_tool), path_cache=self._paths)
         nominal_world, paths = solved.nominal_world, solved.paths
         if not (np.isfinite(localization_mm) and localization_mm >= 0):
             raise UsageError(f"--localization-mm {localization_mm}: must be a finite error >= 0 mm")

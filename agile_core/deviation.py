@@ -6,35 +6,30 @@ Pure math, no I/O. Three models (``MODELS``); the default is ``physical``.
 ``k_ref = mean_i k_i``, ``dx_i = F_i / k_ref`` with the catalogue stiffness
 ``k_i`` and repeatability ``x_i``; constant along the path, no localization.
 
-``physical`` (default): the expected force with which the part pushes the
-held object off its commanded pose in the fit -- the quantity the physics
-check measures -- from every error source the physics has, force-normalized
-like the paper: ``dx_i(t) = F_i(t) / k_ref`` with
+``physical`` (default): the contact force with which the part holds the
+object off its commanded pose -- the quantity the physics check measures --
+from every error source the physics has, force-normalized like the paper,
+``dx_i(t) = F_i(t) / k_ref`` (docs/physics.md §3a has the derivation):
 
-    F_i(t) = k_i · E[max(0, |e_i| − c_r)],   e_i ~ N(0, s_i(t)² I₂)  (lateral to the motion)
-    s_i(t)² = σ_loc² + σ_rep,i² + (e_f,i(t) / 2)²
+* the lateral error ``e = e_t(t) + N(0, (σ_loc² + σ_rep²) I₂)``: the cell's
+  part-localization error ``σ_loc`` (m, 1 σ per axis, one value for every
+  robot: :data:`DEFAULT_LOCALIZATION_MM`), the robot's ISO 9283 repeatability
+  ``σ_rep = r / RP_PER_SIGMA`` (m), and the trail ``e_t`` (m) joint friction
+  leaves behind the path's last motion under the stiffness ``k``;
+* ``F_lat = k · E[max(0, |e| − c_r)]`` inside the fit (``c_r`` half the task's
+  diametral clearance), zero above the part's mouth;
+* the stall: a tool that trails a tilt the bore does not admit meets the
+  walls in two points, which must turn it against the joints' friction
+  torque; their friction holds the peg back (:func:`stall`), and the part then
+  holds it with the impedance's push ``F_ax``; ``F = √(F_lat² + F_ax²)``.
 
-* ``σ_loc`` (m): the cell's part-localization error, 1 σ per axis, one value
-  for every robot (:data:`DEFAULT_LOCALIZATION_MM`, ``Cell(localization_mm=)``);
-* ``σ_rep,i = r_i / RP_PER_SIGMA`` (m): the robot's ISO 9283 pose repeatability
-  ``±r_i`` as the per-axis σ of an isotropic Gaussian (``RP = mean + 3 std`` of
-  a Maxwell distance, ``RP_PER_SIGMA ≈ 3.616``);
-* ``e_f,i(t) = F_f,i(t) / k_i`` (m): the tracking error joint friction leaves
-  under a stiffness ``k_i`` (the dead band of an impedance controller):
-  ``F_f(u) = Σ_j f_j |(J⁺ [u; 0])_j|`` is the tip force needed to move the tip
-  along a lateral unit vector ``u`` with the orientation held against the
-  Coulomb friction losses ``f_j`` (N·m) of the joints (virtual work of the
-  least-norm joint motion), averaged over two lateral directions; ``J`` is the
-  (6, dof) Jacobian of the object tip at the posture ``q(t)`` of the robot's
-  solved path (the configuration enters here). Where in its band the friction
-  leaves the tip is unknown: a Gaussian of σ = half the band per axis;
-* ``c_r`` (m): the task's radial clearance (half the diametral one);
-* ``E[max(0, R − c)] = s √(2π) Φ(−c/s)`` for a Rayleigh ``R`` of scale ``s``.
-
-``f_j`` comes from the robot model's ``joint_frictionloss_nm()`` (robosuite:
-its MJCF, as robosuite simulates it) or the YAML's ``joint_frictionloss_nm``;
-a robot with neither is an error naming the field. Nothing is fitted: every
-figure is a catalogue value, a cell setting or read from the robot model.
+The friction figures come from the robot's joint Coulomb losses ``f_j``
+(N·m) at each posture ``q(t)`` of its solved path (:func:`friction_terms`,
+:func:`friction_lag_wrench`): the robot model's ``joint_frictionloss_nm()``
+(robosuite: its MJCF, as robosuite simulates it) or the YAML's
+``joint_frictionloss_nm``; a robot with neither gets a printed fallback reason
+(no friction term). Nothing is fitted: every figure is a catalogue value, a
+cell or task setting or read from the robot model.
 
 ``configuration`` (the paper's future work): eqs. 4-6 per path point with
 ``k_i`` and ``x_i`` along the direction of motion ``d`` from the arm's posture.
@@ -47,12 +42,12 @@ the YAML values. With ``s = d^T J J^T d``: ``F = k x sqrt(s_ref / s)``.
 
 **Outcome samples** (:func:`outcome_samples`): the same model drawn on
 ``N_OUTCOME_SAMPLES`` parts, the localization error shared by every robot
-(common random numbers, as in the physics check) and each robot's
-repeatability independent, gives every robot's predicted hold force per draw; the share of
-draws in which a robot's force is the lowest is the probability that it gives
-the best outcome (:func:`best_outcome_probability`).
+(common random numbers, as in the physics check), each robot's repeatability
+its own, trail and stall deterministic, gives every robot's predicted hold
+force per draw (a predicted jam: no outcome); the share of draws in which a
+robot's force is the lowest is the probability that it gives the best outcome
+(:func:`best_outcome_probability`).
 """
-
 from __future__ import annotations
 
 import zlib
@@ -329,7 +324,7 @@ def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_frictio
 
 
 NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_frictionloss_nm(), YAML without "
-                    "'joint_frictionloss_nm: [...]' N·m per joint): the physical Δx counts no friction tracking error")
+                    "'joint_frictionloss_nm: [...]' N·m per joint): the physical Δx counts no friction trail and no stall")
 
 
 def jam_note(sources: dict) -> str:
@@ -580,8 +575,9 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
 
     ``physical``: the lateral error of draw s is the shared localization error,
     the robot's own repeatability offset (independent per robot) and its
-    friction offset (its own dead band along a direction shared by every
-    robot, the path being the same), and the force ``k · max(0, |e| − c_r)``. Other
+    friction trail (along the path's last motion, the same for every robot),
+    the force ``k · max(0, |e| − c_r)`` with the stall's push added in quadrature,
+    and ``inf`` for a robot predicted to jam (it assembles no part). Other
     models: ``F · |z|`` with ``F = k_ref · dx`` at the last point and the robot's
     own 2-D standard normal ``z`` (its positioning error along the path).
     Deterministic: fixed seeds (the shared stream and one per robot name).

@@ -6,8 +6,9 @@ nominal path (part frame) -> ``transformed(T_world_part)`` -> per robot
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, MutableMapping, Sequence
 
 import numpy as np
 
@@ -80,6 +81,7 @@ def reach_nominal(
     registry: Registry | None = None,
     models: Sequence[Any] | None = None,
     spin_free: bool = False,
+    path_cache: MutableMapping | None = None,
 ) -> ReachResult:
     """Solve ``nominal_part`` (frame "part") for every robot with the part at ``T_world_part`` (4, 4).
 
@@ -87,7 +89,8 @@ def reach_nominal(
     each robot holds the object at ``spec.tool @ invert(T_object_grasp)``.
     ``models`` reuses already built robot models (one per robot).
     ``spin_free``: the tool spins the object about its axis (screwing), see
-    ``RobosuiteRobot.solve_path``.
+    ``RobosuiteRobot.solve_path``. ``path_cache``: solved paths by (robot, poses, tool, spin), reused when
+    the same robot is asked for the same path again (a warm cell re-allocating a task).
     """
     if nominal_part.frame != "part":
         raise AgileError(f"nominal path of task '{nominal_part.task}' is in frame '{nominal_part.frame}', expected 'part'")
@@ -115,7 +118,14 @@ def reach_nominal(
     for i, robot in enumerate(robots):
         model = models[i] if models is not None else registry.robot_model(robot.spec)
         T_flange_object = robot.spec.tool.matrix() @ invert(T_object_grasp)
-        paths.append(boundary.solve_path(model, T_world_object, T_flange_object, spin_free))
+        if path_cache is None:
+            paths.append(boundary.solve_path(model, T_world_object, T_flange_object, spin_free))
+            continue
+        key = hashlib.sha256(robot.spec.model_dump_json().encode() + T_world_object.tobytes()
+                             + T_flange_object.tobytes() + bytes([spin_free])).hexdigest()
+        if key not in path_cache:
+            path_cache[key] = boundary.solve_path(model, T_world_object, T_flange_object, spin_free)
+        paths.append(path_cache[key])
     return ReachResult(
         nominal_part.task, np.asarray(T_world_part, dtype=float), nominal_world, list(robots), paths, spin_free
     )

@@ -1,8 +1,9 @@
 """Allocation: warm end-to-end allocation, and many tasks × many robots.
 
-1. Warm allocation of the shipped peg-in-hole task among the 3 paper robots
-   (robot models built, policy/nominal path loaded, imports done): median of
-   ``Cell.run`` = IK of every robot along the path + realization + AIF EFE + choice.
+1. Warm allocation of each shipped task among the 3 paper robots (robot models
+   built, policy/nominal path loaded, imports done, the robots' IK paths of the
+   task in the cell's path cache): median of ``Cell.run`` = realization + AIF EFE
+   + choice; and the same with the IK solved again (the cache cleared each time).
 2. 100 tasks × 20 robots (synthetic nominal paths, Δx from catalogue-like
    stiffness/repeatability; IK not involved): AIF scores for every pair, then the
    joint assignment with a capacity of 5 tasks per robot; growth curve printed.
@@ -72,9 +73,17 @@ def milp_assign(S: np.ndarray, capacity: int) -> float:
 
 def main() -> None:
     cell = Cell(["panda", "ur5e", "iiwa"])
-    warm = median_time(lambda: cell.run("peg_in_hole"), repeats=15)
-    n_points = cell.run("peg_in_hole").report.path_points
-    print(f"warm allocation, peg_in_hole ({n_points} points) among 3 robots: median {warm * 1e3:.1f} ms (target ≤ 50 ms)")
+    for task in ("peg_in_hole", "screwing", "connector_insertion"):
+        n_points = cell.run(task).report.path_points
+        warm = median_time(lambda task=task: cell.run(task), repeats=15)
+
+        def with_ik(task=task):
+            cell._paths.clear()
+            cell.run(task)
+
+        ik = median_time(with_ik, repeats=7)
+        print(f"warm allocation, {task} ({n_points} points) among 3 robots: median {warm * 1e3:.1f} ms "
+              f"(target ≤ 50 ms); with the IK solved again {ik * 1e3:.1f} ms")
 
     print("many tasks × many robots (AIF scores + assignment, capacity 5):")
     print(f"{'tasks':>6} {'robots':>6} {'score s':>9} {'assign ms':>10}")

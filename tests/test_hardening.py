@@ -375,7 +375,9 @@ def test_interrupted_record_leaves_no_file_and_no_temporary(tmp_path, sig):
     _wait_for_temp(tmp_path, proc)
     proc.send_signal(sig)
     proc.wait(timeout=120)
-    assert proc.returncode != 0
+    if proc.returncode == 0:  # the signal came after the last write (a race the machine's load decides):
+        assert [p.name for p in tmp_path.iterdir()] == [out.name], "a finished recording left a temporary"
+        return
     assert list(tmp_path.iterdir()) == [], "an interrupted recording left a file behind"
 
 

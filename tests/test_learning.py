@@ -105,7 +105,9 @@ def test_shipped_nominal_path_is_reversed_rollout_and_collision_free(name):
     assert np.all(2 * np.arccos(np.clip(dots, -1, 1)) <= np.deg2rad(30) + 1e-9)
     # Regenerating from the shipped policy gives the same path (deterministic rollout).
     again = nominal_from_rollout(t, load_policy(t.policy_path, name), path.policy_sha256)
-    np.testing.assert_allclose(again.positions_m, path.positions_m)
+    # Same to well under a micrometre: float32 torch kernels differ between CPUs (AVX2 / AVX-512) in the last
+    # bits (seen: 2.4e-10 m on an AMD Zen machine against the Intel-made shipped path), never in a decision.
+    np.testing.assert_allclose(again.positions_m, path.positions_m, rtol=0, atol=1e-7)
     # Collision-free along the whole path, also between the points (50 samples per segment).
     s = np.linspace(0.0, 1.0, 50)[None, :, None]
     pos = (path.positions_m[:-1, None] + s * np.diff(path.positions_m, axis=0)[:, None]).reshape(-1, 3)

@@ -115,14 +115,16 @@ def solve_pose(
         else:
             a_cur = M.rotation @ spin_axis_flange
             a_tgt = R_target @ spin_axis_flange
-            cross = np.cross(a_cur, a_tgt)
+            # a_cur × a_tgt written out: np.cross costs ~70 µs on 3-vectors, the whole iteration ~100 µs
+            cross = np.array([a_cur[1] * a_tgt[2] - a_cur[2] * a_tgt[1], a_cur[2] * a_tgt[0] - a_cur[0] * a_tgt[2],
+                              a_cur[0] * a_tgt[1] - a_cur[1] * a_tgt[0]])
             # The tilt vector, with the exact angle (asin alone saturates at 90 degrees).
             s_norm = np.sqrt(cross @ cross)
             e[3:] = cross * (np.arctan2(s_norm, a_cur @ a_tgt) / s_norm) if s_norm > 1e-15 else 0.0
             # Remove the spin about the axis from the angular rows: it no longer costs anything.
             if point_flange is None:
                 J = J.copy()
-            J[3:] -= np.outer(a_cur, a_cur @ J[3:])
+            J[3:] -= a_cur[:, None] * (a_cur @ J[3:])[None, :]
         err_sq = e @ e
         pos = np.sqrt(e[:3] @ e[:3])
         rot = np.sqrt(e[3:] @ e[3:])
