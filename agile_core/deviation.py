@@ -471,7 +471,7 @@ def realize_details(
         if path is None:
             raise ValueError(f"robot '{spec.name}': the {model} model needs the robot's solved path")
         rm = robot_models[i]
-        if fit is not None and fit.axis_world is not None:
+        if model == "physical" and fit is not None and fit.axis_world is not None:
             # In the fit the bore sets the directions: across it and along it, whatever the last small motion was.
             d = np.broadcast_to(_unit(np.asarray(fit.axis_world, dtype=float), "fit axis"), (n, 3))
         elif d_given is not None:
