@@ -12,6 +12,23 @@ from agile_core.registry import reset_default_registry
 
 PROJECT = Path(__file__).resolve().parents[1]
 ROBOT_YAMLS = sorted((PROJECT / "robots").glob("*.yaml"))
+
+ROBOT = """\
+name: {name}
+model: robosuite:{model}
+stiffness_n_per_m: {k}
+repeatability_mm: {x}
+base:
+  pos_m: {pos}
+  rpy_deg: [0, 0, {yaw}]
+tool:
+  pos_m: {tool}
+"""
+
+
+def robot_yaml(name="r", model="Panda", k=1500, x=0.1, pos=(0.0, -0.6, 0.0), yaw=90, tool=(0.0, 0.0, 0.1)) -> str:
+    return ROBOT.format(name=name, model=model, k=k, x=x, pos=list(pos), yaw=yaw, tool=list(tool))
+
 # The built-in plugins: this distribution's own entry points. Whatever else is installed stays out.
 BUILTIN_PLUGINS = sorted(
     ep.name for ep in md.entry_points(group=ENTRY_POINT_GROUP) if ep.dist is not None and ep.dist.name == "agile-robotics"

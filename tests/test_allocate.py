@@ -10,22 +10,12 @@ from pathlib import Path
 import pytest
 
 from agile_core.cell import Cell, allocate
+from conftest import robot_yaml
 from agile_core.registry import default_registry
 
 TASKS = ["peg_in_hole", "screwing", "connector_insertion"]
 PAPER_ROBOTS = ["panda", "ur5e", "iiwa"]
 
-ROBOT = """\
-name: {name}
-model: robosuite:{model}
-stiffness_n_per_m: {k}
-repeatability_mm: {x}
-base:
-  pos_m: {pos}
-  rpy_deg: [0, 0, {yaw}]
-tool:
-  pos_m: [0.0, 0.0, 0.1]
-"""
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +68,7 @@ def test_dropin_robot_that_is_more_compliant_and_accurate_wins(tmp_path, cell):
     """A soft arm with little joint friction (UR5e's 0.01 N·m) presses least: it wins (the physics: ur5e_600)."""
     base = next(r.spec for r in cell.robots if r.spec.name == "ur5e").base
     (tmp_path / "soft.yaml").write_text(
-        ROBOT.format(name="soft_ur5e", model="UR5e", k=800, x=0.05, pos=base.pos_m, yaw=base.rpy_deg[2])
+        robot_yaml(name="soft_ur5e", model="UR5e", k=800, x=0.05, pos=base.pos_m, yaw=base.rpy_deg[2])
     )
     report = allocate("peg_in_hole", robots_dir=[tmp_path])
     assert report.chosen == "soft_ur5e"
@@ -90,7 +80,7 @@ def test_a_soft_arm_with_joint_friction_is_predicted_to_jam_in_a_deep_fit(tmp_pa
     the shallow screw (8 mm engaged, 0.025 rad admitted) it still drives home."""
     base = _panda_base(cell)
     (tmp_path / "soft.yaml").write_text(
-        ROBOT.format(name="soft_panda", model="Panda", k=1000, x=0.1, pos=base.pos_m, yaw=base.rpy_deg[2])
+        robot_yaml(name="soft_panda", model="Panda", k=1000, x=0.1, pos=base.pos_m, yaw=base.rpy_deg[2])
     )
     peg = allocate("peg_in_hole", robots_dir=[tmp_path])
     by = {r.name: r for r in peg.robots}
@@ -105,7 +95,7 @@ def test_a_soft_arm_with_joint_friction_is_predicted_to_jam_in_a_deep_fit(tmp_pa
 
 def test_unreachable_robot_is_excluded_with_its_reason(tmp_path):
     (tmp_path / "far.yaml").write_text(
-        ROBOT.format(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
+        robot_yaml(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
     )
     report = allocate("peg_in_hole", robots_dir=[tmp_path], realization="paper")
     far = next(r for r in report.robots if r.name == "far_panda")
@@ -116,7 +106,7 @@ def test_unreachable_robot_is_excluded_with_its_reason(tmp_path):
 
 def test_no_robot_can_do_it_reports_null_and_every_reason(tmp_path, cli):
     (tmp_path / "far.yaml").write_text(
-        ROBOT.format(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
+        robot_yaml(name="far_panda", model="Panda", k=500, x=0.01, pos=[5.0, 0.0, 0.0], yaw=0)
     )
     result = cli("allocate", "peg_in_hole", "--robots-dir", str(tmp_path), "--robots", "far_panda", "--json")
     assert result.exit_code == 0, result.output

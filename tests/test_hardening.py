@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import robot_yaml
 from agile_core.errors import ConfigError
 
 PROJECT = Path(__file__).resolve().parents[1]
@@ -30,21 +31,6 @@ EXTRA_ARMS = {
     "jaco_x": ("Jaco", [-0.5, 0.0, 0.0], 0.0),
     "kinova3_x": ("Kinova3", [-0.25, -0.433, 0.0], 60.0),
 }
-ROBOT = """\
-name: {name}
-model: robosuite:{model}
-stiffness_n_per_m: {k}
-repeatability_mm: {x}
-base:
-  pos_m: {pos}
-  rpy_deg: [0, 0, {yaw}]
-tool:
-  pos_m: {tool}
-"""
-
-
-def robot_yaml(name="r", model="Panda", k=1500, x=0.1, pos=(0.0, -0.6, 0.0), yaw=90, tool=(0.0, 0.0, 0.1)) -> str:
-    return ROBOT.format(name=name, model=model, k=k, x=x, pos=list(pos), yaw=yaw, tool=list(tool))
 
 
 @pytest.fixture(scope="module")

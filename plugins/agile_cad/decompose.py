@@ -304,25 +304,4 @@ def per_hull_penetration_m(part_hulls, insert_hulls, z_offsets_m) -> np.ndarray:
 
 def max_penetration_m(part_hulls, insert_hulls, z_offsets_m: np.ndarray) -> float:
     """Deepest penetration (m, >= 0) MuJoCo reports between the insert's hulls moved up by each z offset and the part's."""
-    import mujoco
-
-    spec = mujoco.MjSpec()
-    part = spec.worldbody.add_body(name="part")
-    obj = spec.worldbody.add_body(name="object")
-    obj.add_freejoint()
-    for body, hulls, tag in ((part, part_hulls, "p"), (obj, insert_hulls, "i")):
-        for i, (v, f) in enumerate(hulls):
-            spec.add_mesh(name=f"{tag}{i}", uservert=np.asarray(v).ravel().tolist(),
-                          userface=np.asarray(f).ravel().tolist())
-            body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{tag}{i}", contype=1 if tag == "i" else 2,
-                          conaffinity=2 if tag == "i" else 1)
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    worst = 0.0
-    for dz in z_offsets_m:
-        data.qpos[:7] = [0.0, 0.0, dz, 1.0, 0.0, 0.0, 0.0]
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_collision(model, data)
-        if data.ncon:
-            worst = max(worst, float(-np.min(data.contact.dist[: data.ncon])))
-    return worst
+    return float(per_hull_penetration_m(part_hulls, insert_hulls, z_offsets_m).max(initial=0.0))
