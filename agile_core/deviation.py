@@ -56,7 +56,6 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-from scipy.special import ndtr
 
 MODELS = ("physical", "paper", "configuration")
 ALIASES = {"static": "paper"}  # the paper model's old name
@@ -171,13 +170,6 @@ def sigma_from_repeatability_m(repeatability_m) -> np.ndarray | float:
     return np.asarray(repeatability_m, dtype=float) / RP_PER_SIGMA
 
 
-def expected_interference_m(sigma_m, radial_clearance_m) -> np.ndarray:
-    """``E[max(0, |e| − c)]`` for a 2-D ``e ~ N(0, σ² I₂)`` (|e| Rayleigh): ``σ √(2π) Φ(−c/σ)``, broadcast."""
-    sigma = np.maximum(np.asarray(sigma_m, dtype=float), 1e-300)
-    c = np.asarray(radial_clearance_m, dtype=float)
-    return sigma * np.sqrt(2.0 * np.pi) * ndtr(-c / sigma)
-
-
 def lateral_basis(direction: np.ndarray) -> np.ndarray:
     """(n, 3) unit directions -> (n, 2, 3) two orthonormal vectors perpendicular to each."""
     d = np.asarray(direction, dtype=float)
@@ -215,11 +207,6 @@ def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations:
     qdot = np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, rhs)  # (n, dof, k + m)
     work = np.einsum("ndk,d->nk", np.abs(qdot), np.asarray(frictionloss_nm, dtype=float))
     return work[:, :k], work[:, k:]
-
-
-def friction_force_n(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray) -> np.ndarray:
-    """Tip force (N) that joint friction resists, per point, averaged over the translations ``directions`` (n, k, 3)."""
-    return friction_terms(J_tip, frictionloss_nm, directions, np.zeros((len(J_tip), 0, 3)))[0].mean(axis=1)
 
 
 def friction_lag_wrench(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray) -> np.ndarray:
@@ -261,7 +248,7 @@ def expected_interference_offset_m(offset_m, sigma_m, radial_clearance_m) -> np.
     """``E[max(0, |μ + e| − c)]`` for ``e ~ N(0, σ² I₂)`` and a lateral offset ``μ`` of length ``offset_m`` (n,).
 
     By the rule of :func:`_polar_normal_2d` (the Rice distribution has no closed form for this mean; at
-    μ = 0 it is within 0.2 % of :func:`expected_interference_m` where the mean is not a far tail).
+    μ = 0 it is within 0.2 % of the Rayleigh ``σ √(2π) Φ(−c/σ)`` where the mean is not a far tail).
     """
     mu = np.atleast_1d(np.asarray(offset_m, dtype=float))
     sigma = np.broadcast_to(np.asarray(sigma_m, dtype=float), mu.shape)
@@ -287,13 +274,14 @@ class Fit:
 
 
 def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_friction_nm: np.ndarray,
-          onset_m: np.ndarray, k_rot_nm_per_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """Quasi-static stall of a compliantly held peg (Whitney's two-point contact): (stall depth m, force N), (S, n).
+          onset_m: float, k_rot_nm_per_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quasi-static stall of a compliantly held peg (Whitney's two-point contact), per point (n,):
+    (stall depth m, force N, depth of the free dead band alone m).
 
     At commanded depth ``ℓ_cmd(t)`` the impedance pushes the tip at depth ℓ with ``k (ℓ_cmd − ℓ) − F_a`` (its own
-    axial joint friction ``F_a`` subtracted). A tilt left by the joint friction makes two-point contact from the
-    depth ``ℓ₀`` (``onset_m``, (S,) one per tilt: c / θ₀) on; past it the walls must turn the peg against the
-    tilt friction ``τ_f``, helped by the rotational spring at the tilt the bore allows (c / ℓ): a couple
+    axial joint friction ``F_a`` subtracted). A trailing tilt θ₀ makes two-point contact from the depth
+    ``ℓ₀ = c / θ₀`` (``onset_m``; inf: never) on; past it the walls must turn the peg against the tilt friction
+    ``τ_f``, helped by the rotational spring at the tilt the bore allows (c / ℓ): a couple
     ``M(ℓ) = (τ_f − k_r c / ℓ)⁺`` of two normal forces ``M / ℓ`` whose friction ``2 μ M / ℓ`` holds the peg
     back. The tip stops at the first depth ≥ ℓ₀ where the push no longer beats that friction (or where the
     push is spent: the free dead band, no contact force); the force the part then holds it with is the push.
@@ -310,17 +298,14 @@ def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_frictio
     G = len(grid)
     idx = np.arange(G)
     free = np.where(push <= 0, idx, G - 1).min(axis=1)  # (n,) the free dead band (or the end of the fit)
-    stuck = np.where(push <= resist, idx, G)  # (n, G)
-    next_stuck = np.minimum.accumulate(stuck[:, ::-1], axis=1)[:, ::-1]  # (n, G): first stuck index >= i
-    with np.errstate(invalid="ignore"):
-        i0 = np.ceil(np.asarray(onset_m, dtype=float) / max(D, 1e-300) * (G - 1))  # (S,)
-    i0 = np.clip(np.nan_to_num(i0, nan=G, posinf=G), 0, G).astype(int)
-    two_point = np.where(i0[:, None] < G, next_stuck[:, np.minimum(i0, G - 1)].T, G)  # (S, n)
-    at = np.minimum(free[None], two_point)  # (S, n)
-    depth = np.minimum(grid[at], cmd[None])
-    force = np.maximum(0.0, np.take_along_axis(push, at.T, axis=1).T)
-    force = np.where(at < free[None], force, 0.0)
-    return depth, force
+    at = free
+    if np.isfinite(onset_m):
+        i0 = int(np.clip(np.ceil(onset_m / max(D, 1e-300) * (G - 1)), 0, G))
+        if i0 < G:  # the first stuck depth from the onset on
+            stuck = np.where((push <= resist) & (idx[None] >= i0), idx, G)  # (n, G)
+            at = np.minimum(free, stuck.min(axis=1))
+    force = np.where(at < free, np.maximum(0.0, push[np.arange(len(cmd)), at]), 0.0)
+    return np.minimum(grid[at], cmd), force, np.minimum(grid[free], cmd)
 
 
 NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_frictionloss_nm(), YAML without "
@@ -395,21 +380,18 @@ def physical_realization(
         F_a = np.zeros(n) if axial_friction_n is None else np.asarray(axial_friction_n, dtype=float)
         tau = np.zeros(n) if tilt_friction_nm is None else np.asarray(tilt_friction_nm, dtype=float)
         # two-point contact from the depth where the bore no longer admits the trailing tilt
-        onset = np.array([fit.diametral_clearance_m / tilt_rad if tilt_rad > 0 else np.inf])
-        depth, axial = stall(fit, k_n_per_m, F_a, tau, onset, k_rot)  # (1, n)
-        free = stall(fit, k_n_per_m, F_a, tau, np.array([np.inf]), k_rot)[0][0]  # (n,) the free dead band only
+        onset = fit.diametral_clearance_m / tilt_rad if tilt_rad > 0 else np.inf
+        depth, axial, free = stall(fit, k_n_per_m, F_a, tau, onset, k_rot)  # (n,) each
         lateral = np.where(np.asarray(fit.depth_m, dtype=float) > 0, lateral, 0.0)  # no contact above the mouth
-        axial_mean = axial.mean(axis=0)
-        force = np.hypot(lateral, axial_mean)  # perpendicular components
-        short = fit.engaged_m - depth[:, -1]
-        sources.update({"lateral_force_n": lateral, "axial_force_n": axial_mean, "axial_friction_n": F_a,
+        force = np.hypot(lateral, axial)  # perpendicular components
+        short = fit.engaged_m - depth[-1]
+        sources.update({"lateral_force_n": lateral, "axial_force_n": axial, "axial_friction_n": F_a,
                         "tilt_friction_nm": tau, "tilt_rad": float(tilt_rad),
                         "bore_tilt_rad": fit.diametral_clearance_m / fit.engaged_m, "fit": fit,
-                        "stall_short_mm": float(np.median(short) * 1e3),
-                        # how far short of where it would stop without the jam the tip is expected to stay (m)
-                        "stall_lag_m": np.maximum(0.0, free[None] - depth).mean(axis=0),
-                        "predicted_success": float(np.mean(short <= fit.success_tolerance_m)),
-                        "k_rot_nm_per_rad": k_rot})
+                        "stall_short_mm": float(short * 1e3),
+                        # how far short of where it would stop without the jam the tip stays (m)
+                        "stall_lag_m": np.maximum(0.0, free - depth),
+                        "predicted_success": float(short <= fit.success_tolerance_m)})
     sources["hold_force_n"] = force
     return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources)
 
@@ -547,8 +529,8 @@ def _robot_rng(name: str) -> np.random.Generator:
 
 @lru_cache(maxsize=8)
 def _shared_draws(n_samples: int) -> np.ndarray:
-    """(1, S, 2) the draws every robot shares: the localization error (read-only, cached)."""
-    d = np.random.default_rng(OUTCOME_SEED).standard_normal((1, n_samples, 2))
+    """(S, 2) the draws every robot shares: the localization error (read-only, cached)."""
+    d = np.random.default_rng(OUTCOME_SEED).standard_normal((n_samples, 2))
     d.flags.writeable = False
     return d
 
@@ -583,7 +565,7 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
     Deterministic: fixed seeds (the shared stream and one per robot name).
     """
     model = canonical_model(model)
-    (shared,) = _shared_draws(n_samples)
+    shared = _shared_draws(n_samples)
     out = {}
     for name, r in zip(names, realizations):
         own = _own_draws(name, n_samples)

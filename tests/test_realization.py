@@ -161,14 +161,14 @@ def test_stall_is_whitneys_two_point_force_balance():
 
     k, F_a, tau, k_r = 600.0, 0.5, 0.34, 600.0 * 0.15**2
     fit = _fit([20.0])
-    depth, force = stall(fit, k, np.array([F_a]), np.array([tau]), np.array([5e-3]), k_r)
-    l = float(depth[0, 0])
+    depth, force, _ = stall(fit, k, np.array([F_a]), np.array([tau]), 5e-3, k_r)
+    l = float(depth[0])
     push = k * (20e-3 - l) - F_a
     resist = 2 * CONTACT_FRICTION * (tau - k_r * 0.2e-3 / l) / l
     step = 20e-3 / 255
     assert 5e-3 <= l < 20e-3 - 2e-3  # a soft arm jams short of the tolerance
     assert resist >= push > 2 * CONTACT_FRICTION * (tau - k_r * 0.2e-3 / (l - step)) / (l - step) - k * step
-    assert force[0, 0] == pytest.approx(push)
+    assert force[0] == pytest.approx(push)
 
 
 def test_no_tilt_friction_or_no_tilt_means_no_stall_force():
@@ -176,20 +176,21 @@ def test_no_tilt_friction_or_no_tilt_means_no_stall_force():
 
     fit = _fit(np.linspace(-5, 20, 11))
     k_r = 1500.0 * 0.15**2
-    for tau, onset in ((0.0, np.array([1e-3])), (0.34, np.array([np.inf]))):
-        depth, force = stall(fit, 1500.0, np.full(11, 0.3), np.full(11, tau), onset, k_r)
+    for tau, onset in ((0.0, 1e-3), (0.34, np.inf)):
+        depth, force, free = stall(fit, 1500.0, np.full(11, 0.3), np.full(11, tau), onset, k_r)
         assert np.all(force == 0.0)
         # only the free dead band F_a / k is left
-        assert depth[0, -1] == pytest.approx(20e-3 - 0.3 / 1500.0, abs=20e-3 / 255)
+        assert depth[-1] == pytest.approx(20e-3 - 0.3 / 1500.0, abs=20e-3 / 255)
+        np.testing.assert_array_equal(depth, free)
 
 
 def test_stall_gets_worse_with_friction_and_better_with_stiffness():
     from agile_core.deviation import stall
 
-    fit, onset = _fit([20.0]), np.array([4e-3])
-    depth_tau = [stall(fit, 1000.0, np.array([0.3]), np.array([t]), onset, 22.5)[0][0, 0] for t in (0.2, 0.3, 0.5, 1.0)]
+    fit, onset = _fit([20.0]), 4e-3
+    depth_tau = [stall(fit, 1000.0, np.array([0.3]), np.array([t]), onset, 22.5)[0][0] for t in (0.2, 0.3, 0.5, 1.0)]
     assert np.all(np.diff(depth_tau) <= 0) and depth_tau[-1] < depth_tau[0]
-    depth_k = [stall(fit, k, np.array([0.3]), np.array([0.4]), onset, k * 0.0225)[0][0, 0] for k in (600, 1000, 3000)]
+    depth_k = [stall(fit, k, np.array([0.3]), np.array([0.4]), onset, k * 0.0225)[0][0] for k in (600, 1000, 3000)]
     assert np.all(np.diff(depth_k) >= 0) and depth_k[-1] > depth_k[0]
 
 
@@ -219,14 +220,22 @@ def test_a_robot_that_jams_wins_no_outcome_draw():
     assert not np.isfinite(s["soft"]).any() and np.isfinite(s["firm"]).all()
 
 
+def _rayleigh_interference(sigma, c):
+    """E[max(0, R - c)] for a Rayleigh R of scale sigma: sigma sqrt(2 pi) Phi(-c / sigma)."""
+    from scipy.special import ndtr
+
+    return sigma * np.sqrt(2.0 * np.pi) * ndtr(-c / sigma)
+
+
 def test_expected_interference_matches_a_monte_carlo_rayleigh():
-    from agile_core.deviation import expected_interference_m
+    from agile_core.deviation import expected_interference_offset_m
 
     rng = np.random.default_rng(0)
     for sigma, c in ((0.3e-3, 0.1e-3), (0.05e-3, 0.1e-3), (1e-3, 0.0)):
         e = rng.normal(0.0, sigma, (400_000, 2))
         mc = np.maximum(0.0, np.linalg.norm(e, axis=1) - c).mean()
-        assert expected_interference_m(sigma, c) == pytest.approx(mc, rel=0.02, abs=1e-9)
+        assert _rayleigh_interference(sigma, c) == pytest.approx(mc, rel=0.02, abs=1e-9)
+        assert expected_interference_offset_m([0.0], sigma, c)[0] == pytest.approx(mc, rel=0.02, abs=1e-9)
 
 
 def test_joint_friction_comes_from_robosuite_and_the_yaml_and_is_never_silent(paper_robots):
@@ -284,7 +293,7 @@ def paper_robots():
 
 
 def test_interference_with_a_trail_matches_a_monte_carlo_rice():
-    from agile_core.deviation import expected_interference_m, expected_interference_offset_m
+    from agile_core.deviation import expected_interference_offset_m
 
     rng = np.random.default_rng(1)
     for mu, sigma, c in ((0.25e-3, 0.3e-3, 0.1e-3), (0.6e-3, 0.05e-3, 0.1e-3), (0.0, 0.3e-3, 0.1e-3)):
@@ -292,4 +301,4 @@ def test_interference_with_a_trail_matches_a_monte_carlo_rice():
         mc = np.maximum(0.0, np.linalg.norm(e, axis=1) - c).mean()
         assert expected_interference_offset_m([mu], sigma, c)[0] == pytest.approx(mc, rel=0.02)
     assert expected_interference_offset_m([0.0], 0.3e-3, 0.1e-3)[0] == pytest.approx(
-        expected_interference_m(0.3e-3, 0.1e-3), rel=2e-3)
+        _rayleigh_interference(0.3e-3, 0.1e-3), rel=2e-3)
