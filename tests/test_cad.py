@@ -102,6 +102,23 @@ def test_pin_slides_out_of_a_hole_made_of_one_mesh_in_the_learning_scene(importe
     assert np.all(d >= -tol_m), d.min()
 
 
+def test_the_pieces_leave_the_gap_open_not_only_the_pin(imported):
+    """A convex piece of a round bore is bounded by a chord that reaches into the gap; the refinement cuts until
+    the pin, moved sideways by 70 % of the radial gap in any direction, still slides out (KEEP_GAP 0.8 less the
+    hull tolerance)."""
+    from agile_cad.new import KEEP_GAP
+
+    task = imported[0]
+    gap_m = 0.5 * task.clearance_m
+    shift_m = (KEEP_GAP - 0.1) * gap_m
+    dz = np.linspace(1e-4, 0.03, 32)
+    for phi in np.arange(8) * np.pi / 4:
+        pos, quat = _along_axis(task, dz)
+        pos[:, :2] += shift_m * np.array([np.cos(phi), np.sin(phi)])
+        d = _collider(task).min_distance_m(pos, quat)
+        assert np.all(d >= -0.05 * task.clearance_m), (phi, d.min())
+
+
 def test_pin_collides_with_the_walls_in_the_learning_scene(imported):
     task = imported[0]
     dz = np.linspace(2e-3, 0.018, 64)  # inside the hole

@@ -150,10 +150,13 @@ class Channel:
 
     N_POSES = 30
 
-    def __init__(self, insert_hulls, tip_z_m: float, top_z_m: float):
+    def __init__(self, insert_hulls, tip_z_m: float, top_z_m: float, widen_m: float = 0.0):
         import manifold3d
 
         self.insert_hulls = [(np.asarray(v, dtype=float), f) for v, f in insert_hulls]
+        if widen_m > 0:  # the channel as wide as the gap the pieces must leave free (hulled once, here)
+            widened = [_hull(widened_across_axis(v, widen_m)) for v, _ in self.insert_hulls]
+            self.insert_hulls = [h for h in widened if h is not None]
         self.z_offsets_m = np.linspace(0.0, top_z_m - tip_z_m, self.N_POSES)
         lifted = [manifold3d.Manifold.hull_points(np.vstack([v, v + [0.0, 0.0, top_z_m - tip_z_m]]).astype(np.float32))
                   for v, _ in self.insert_hulls]
@@ -170,9 +173,24 @@ class Channel:
         return float(per_hull_penetration_m([(v, None)], self.insert_hulls, self.z_offsets_m)[0])
 
 
-def channel(insert_hulls, tip_z_m: float, top_z_m: float) -> Channel:
-    """The :class:`Channel` of insert hulls given in the part frame at the assembled pose."""
-    return Channel(insert_hulls, tip_z_m, top_z_m)
+def widened_across_axis(v: np.ndarray, r_m: float, n_dirs: int = 16) -> np.ndarray:
+    """(n_dirs · k, 3) points whose hull is the convex piece ``v`` (k, 3) widened by ``r_m`` across the z axis.
+
+    The hull of ``v + r u`` over ``n_dirs`` unit vectors ``u`` in the xy plane: the Minkowski sum with a
+    polygon inscribed in the disk of radius ``r_m`` (within ``r_m (1 − cos(π / n_dirs))``: 2 % at 16).
+    """
+    phi = np.arange(n_dirs) * (2.0 * np.pi / n_dirs)
+    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(n_dirs)], axis=1) * r_m  # (n_dirs, 3)
+    return (np.asarray(v, dtype=float)[None, :, :] + u[:, None, :]).reshape(-1, 3)
+
+
+def channel(insert_hulls, tip_z_m: float, top_z_m: float, widen_m: float = 0.0) -> Channel:
+    """The :class:`Channel` of insert hulls given in the part frame at the assembled pose.
+
+    ``widen_m`` > 0 widens it across the axis: pieces kept out of it leave that much of the fit's gap free,
+    where a convex piece of a round bore would otherwise fill the gap with its chord.
+    """
+    return Channel(insert_hulls, tip_z_m, top_z_m, widen_m)
 
 
 def _cut_planes(c: np.ndarray, z_cuts: tuple[float, ...]) -> list[tuple[np.ndarray, float]]:
@@ -295,10 +313,11 @@ def per_hull_penetration_m(part_hulls, insert_hulls, z_offsets_m) -> np.ndarray:
         data.qpos[:7] = [0.0, 0.0, dz, 1.0, 0.0, 0.0, 0.0]
         mujoco.mj_kinematics(model, data)
         mujoco.mj_collision(model, data)
-        for c in data.contact[: data.ncon]:
-            h = max(hull_of_geom[c.geom[0]], hull_of_geom[c.geom[1]])
-            if h >= 0:
-                worst[h] = max(worst[h], -float(c.dist))
+        n = data.ncon
+        if n:
+            h = hull_of_geom[data.contact.geom[:n]].max(axis=1)  # (n,) the part hull of each contact, or -1
+            hit = h >= 0
+            np.maximum.at(worst, h[hit], -data.contact.dist[:n][hit])
     return worst
 
 

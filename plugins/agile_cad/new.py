@@ -38,6 +38,7 @@ IMPORT_CACHE_DIR = ".cache/import"  # the whole analysis, keyed by the files' by
 ANALYSIS_VERSION = 4  # bump when the analysis changes what it derives
 CONVEX_VOLUME_RATIO = 0.995  # an insert whose volume is this close to its hull's is one convex piece
 DEFAULT_ALLOW_MM = 0.05  # penetration tolerated before the clearance is known
+KEEP_GAP = 0.8  # share of the radial gap the convex pieces must leave free (less their hull tolerance)
 PEG_TASK = PROJECT_ROOT / "tasks" / "peg_in_hole" / "task.yaml"
 PPO_FALLBACK = {"frames": 2500000, "n_envs": 256, "frames_per_batch": 16384, "minibatch_size": 2048, "epochs": 8,
                 "lr": 0.001, "entropy_coeff": 0.001, "init_std": 0.2}
@@ -192,6 +193,13 @@ def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, 
     cache = tasks_dir / CACHE_DIR
     settings = dec.model_dump()
     hull_tol_m = max(0.05 * clearance_mm * 1e-3, 2e-6)
+    # The pieces must leave the fit's gap open, not only the insert's own volume: a convex piece of a round
+    # bore is bounded by a chord that reaches into the gap, and a bore that keeps only a sliver of it jams
+    # every arm whose friction trails a tilt (docs/cad.md, step 8). The channel is widened to KEEP_GAP of the
+    # radial gap the meshes really have (the smaller of the given and the measured), so the part's own
+    # facets stay outside it by more than the hull tolerance and only the hulls' chords are cut away.
+    gap_mm = min(clearance_mm, measured_mm) if measured_mm and measured_mm > 0 else clearance_mm
+    widen_m = KEEP_GAP * 0.5 * gap_mm * 1e-3
     insert_hull = insert_of.convex_hull
     if insert_of.volume >= CONVEX_VOLUME_RATIO * insert_hull.volume:
         # One convex piece; its facets thinned where that moves the surface by less than the hull tolerance.
@@ -207,13 +215,13 @@ def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, 
 
     def make_part():
         raw = coacd_pieces(part_pf.vertices, part_pf.faces, dec, simplify_m=hull_tol_m)
-        ch = channel([(v + [0.0, 0.0, tip_m], f) for v, f in insert_hulls], tip_m, top_m)
+        ch = channel([(v + [0.0, 0.0, tip_m], f) for v, f in insert_hulls], tip_m, top_m, widen_m)
         z_cuts = (frames.tip_z_m + 1e-5,)
         refined, _, _ = refine(part_pf.vertices, part_pf.faces, raw, ch, hull_tol_m, dec.refine_depth, z_cuts)
         return merge(refined, ch, hull_tol_m)
 
     key = cache_key(part_pf.vertices, part_pf.faces, *[v for v, _ in insert_hulls],
-                    settings={**settings, "hull_tol_m": hull_tol_m, "tip_m": tip_m})
+                    settings={**settings, "hull_tol_m": hull_tol_m, "tip_m": tip_m, "widen_m": widen_m})
     t_dec = time.perf_counter()
     try:
         part_hulls, part_cached = _decomposed(cache, key, make_part)
