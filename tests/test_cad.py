@@ -347,3 +347,19 @@ def test_listed_with_its_folder(imported, cli, monkeypatch):
     assert result.exit_code == 0, result.output
     rows = {r["name"]: r for r in __import__("json").loads(result.output)}
     assert rows["pinhole"]["data_dir"] == str(task.data_dir)
+
+
+def test_the_docs_example_pair_is_two_closed_chamfered_meshes(tmp_path):
+    """docs/cad.md walks through the pair docs/tools/cad_example_pair.py writes."""
+    import importlib.util
+
+    script = Path(__file__).resolve().parents[1] / "docs" / "tools" / "cad_example_pair.py"
+    spec = importlib.util.spec_from_file_location("cad_example_pair", script)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    block_path, pin_path = mod.write_pair(tmp_path)
+    block, pin_mesh = trimesh.load(block_path), trimesh.load(pin_path)
+    assert block.is_watertight and pin_mesh.is_watertight
+    tip = pin_mesh.vertices[np.isclose(pin_mesh.vertices[:, 2], -20.0)]
+    assert np.hypot(tip[:, 0], tip[:, 1]).max() == pytest.approx(5.0 - mod.CHAMFER_MM, abs=1e-6)  # chamfered tip
+    assert len(block.faces) + len(pin_mesh.faces) >= 2 * mod.TRIANGLES
