@@ -115,3 +115,37 @@ def test_screw_observation_carries_thread_engagement(screw):
     assert obs.shape == (2, 7)
     np.testing.assert_array_equal(obs[:, 6], [1.0, 0.0])
     np.testing.assert_allclose(obs[:, :3], w.pos_m / 0.01, rtol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["peg_in_hole", "screwing"])
+def test_reused_distances_give_the_same_episodes_bit_for_bit(name):
+    # KinematicBatch asks MuJoCo only for poses an episode has not just checked (standing still in
+    # the dead band, repeating a blocked move); the episodes must be those of checking every pose.
+    t = AssemblyTask(PROJECT / "tasks" / name)
+    a, b = KinematicBatch(t, 32, seed=3, stagger=True), KinematicBatch(t, 32, seed=3, stagger=True)
+    b.distance_m = lambda pos, psi: b.collider.min_distance_m(pos, b.quats_wxyz(psi))  # no reuse
+    rng = np.random.default_rng(0)
+    checked = []
+    check = a.collider.min_distance_m
+    a.collider.min_distance_m = lambda pos, quat, active: checked.append(int(active.sum())) or check(pos, quat, active)
+    for i in range(120):
+        act = rng.normal(0.0, 0.2, (32, a.action_dim))  # most translations inside the dead band
+        act[rng.random(32) < 0.3] *= 5.0
+        if i % 7 == 0:
+            act[:] = act[0]  # the same blocked push again, too
+        oa, ob = a.step(act), b.step(act)
+        for k in ob:
+            assert np.array_equal(oa[k], ob[k]), k
+        assert np.array_equal(a.pos_m, b.pos_m) and np.array_equal(a.psi_rad, b.psi_rad)
+        done = ob["terminated"] | ob["truncated"]
+        if done.any():
+            a.reset(done)
+            b.reset(done)
+    assert sum(checked) < 0.8 * 120 * 32  # poses were reused
+    a.collider.min_distance_m = check
+    # The masked collider call: unchecked copies park, checked ones give the unmasked distance.
+    pos, quat = a.pos_m + [0.0, 0.0, -2e-4], a.quats_wxyz()
+    mask = rng.random(32) < 0.5
+    full_d = a.collider.min_distance_m(pos, quat)
+    part = a.collider.min_distance_m(pos, quat, active=mask)
+    assert np.array_equal(part[mask], full_d[mask]) and not part[~mask].any()

@@ -47,26 +47,37 @@ class BatchCollider:
             body_copy[self.model.body(f"object{s}").id] = i
         self._geom_copy = body_copy[self.model.geom_bodyid]  # (ngeom,) copy of an object geom, else -1
 
-    def min_distance_m(self, pos_m: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
+    def min_distance_m(self, pos_m: np.ndarray, quat_wxyz: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         """(n,) smallest signed contact distance per pose (0 if not touching, < 0 penetrating).
 
         ``pos_m`` (n, 3) is the object-frame origin (tip) in the part frame,
-        ``quat_wxyz`` (n, 4) its orientation.
+        ``quat_wxyz`` (n, 4) its orientation. With ``active`` (n,) bool only
+        those poses are checked (the others return 0 and their copies are
+        parked far from the part, which MuJoCo's broad phase skips); a pose
+        is always checked in its own copy, so its distance is the same bit
+        for bit as without the mask.
         """
         pos_m, quat_wxyz = np.asarray(pos_m, dtype=float), np.asarray(quat_wxyz, dtype=float)
         out = np.zeros(len(pos_m))
         for start in range(0, len(pos_m), self.chunk):
             stop = min(start + self.chunk, len(pos_m))
-            out[start:stop] = self._check(pos_m[start:stop], quat_wxyz[start:stop])
+            if active is None:
+                out[start:stop] = self._check(pos_m[start:stop], quat_wxyz[start:stop])
+            elif active[start:stop].any():
+                out[start:stop] = self._check(pos_m[start:stop], quat_wxyz[start:stop], active[start:stop])
         return out
 
-    def _check(self, pos_m: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
+    def _check(self, pos_m: np.ndarray, quat_wxyz: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         k = len(pos_m)
         self._qpos[:k, :3] = pos_m + self.offsets_m[:k]
         self._qpos[:k, 3:] = quat_wxyz
         # Unused copies (last chunk) park at their assembled-free origin, far above nothing.
         self._qpos[k:, :3] = self.offsets_m[k:] + [0.0, 0.0, 0.5]
         self._qpos[k:, 3:] = [1.0, 0.0, 0.0, 0.0]
+        if active is not None:  # ... and so do the copies of the poses not asked for
+            idle = np.flatnonzero(~active)
+            self._qpos[idle, :3] = self.offsets_m[idle] + [0.0, 0.0, 0.5]
+            self._qpos[idle, 3:] = [1.0, 0.0, 0.0, 0.0]
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
         out = np.zeros(self.chunk)

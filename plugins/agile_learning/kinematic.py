@@ -125,6 +125,10 @@ class KinematicBatch:
         self.goal_m = np.zeros((n, 3))
         self.steps = np.zeros(n, dtype=np.int64)
         self.stagger = stagger
+        # Per episode, the last pose the collider checked and the last one it passed, with their
+        # distances: proposing the same pose again (standing still in the dead band, pushing the
+        # same blocked move again) reuses the distance instead of asking MuJoCo again.
+        self._memo = [(np.full((n, 3), np.nan), np.full(n, np.nan), np.zeros(n)) for _ in range(2)]
         self.reset()
 
     # -- state ---------------------------------------------------------------
@@ -202,6 +206,29 @@ class KinematicBatch:
             violation |= ~engaged & (new_pos[:, 2] < 0.0)
         return new_pos, new_psi, violation
 
+    def distance_m(self, pos_m: np.ndarray, psi_rad: np.ndarray) -> np.ndarray:
+        """(n,) the collider's signed distance of each episode's pose (n, 3), (n,).
+
+        Bit for bit what ``collider.min_distance_m`` returns: a pose equal to
+        one this episode had checked before (the last checked, or the last
+        found free) takes that distance, as MuJoCo gives the same pose in
+        the same copy the same distance; only the others are checked.
+        """
+        dist = np.zeros(self.n)
+        known = np.zeros(self.n, dtype=bool)
+        for m_pos, m_psi, m_dist in self._memo:
+            hit = ~known & (pos_m == m_pos).all(axis=1) & (psi_rad == m_psi)
+            dist[hit] = m_dist[hit]
+            known |= hit
+        todo = ~known
+        if todo.any():
+            dist[todo] = self.collider.min_distance_m(pos_m, self.quats_wxyz(psi_rad), active=todo)[todo]
+            checked, free = self._memo
+            checked[0][todo], checked[1][todo], checked[2][todo] = pos_m[todo], psi_rad[todo], dist[todo]
+            passed = todo & (dist >= -self.tol_m)
+            free[0][passed], free[1][passed], free[2][passed] = pos_m[passed], psi_rad[passed], dist[passed]
+        return dist
+
     def step(self, action: np.ndarray) -> dict[str, np.ndarray]:
         """Advance every episode by one action (n, k); returns per-episode arrays (n,).
 
@@ -209,7 +236,7 @@ class KinematicBatch:
         blocked (move rejected), success (= terminated).
         """
         new_pos, new_psi, violation = self.propose(action)
-        dist = self.collider.min_distance_m(new_pos, self.quats_wxyz(new_psi))
+        dist = self.distance_m(new_pos, new_psi)
         blocked = violation | (dist < -self.tol_m)
         ok = ~blocked
         self.pos_m[ok] = new_pos[ok]
