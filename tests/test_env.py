@@ -131,6 +131,7 @@ def test_reused_distances_give_the_same_episodes_bit_for_bit(name):
     for i in range(120):
         act = rng.normal(0.0, 0.2, (32, a.action_dim))  # most translations inside the dead band
         act[rng.random(32) < 0.3] *= 5.0
+        act[rng.random(32) < 0.5, 3:] = 0.0  # screwing: not turning either
         if i % 7 == 0:
             act[:] = act[0]  # the same blocked push again, too
         oa, ob = a.step(act), b.step(act)
