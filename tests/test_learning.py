@@ -288,3 +288,50 @@ def test_sigkill_at_a_random_moment_leaves_a_resumable_checkpoint(tmp_path, cli)
     steps = _csv_steps(tmp_path / "logs" / "scalars" / "reward.csv")
     assert steps == sorted(set(steps)) and steps[-2:] == [done + 1024, done + 2048]
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+@pytest.mark.parametrize("entropy_coeff", [0.001, 0.0])
+def test_plain_tensor_loss_is_clip_ppo_loss_bit_for_bit(entropy_coeff):
+    # train() computes the values for TorchRL's GAE with the critic's module and the PPO loss
+    # from plain tensors (clip_ppo_loss); both must equal TorchRL's own path exactly, gradients too.
+    from tensordict import TensorDict
+    from torchrl.objectives import ClipPPOLoss
+    from torchrl.objectives.value import GAE
+
+    from agile_learning.collect import LeanCollector
+    from agile_learning.ppo import build_modules, clip_ppo_loss
+
+    t = task("peg_in_hole")
+    cfg = small(t, frames=2048, entropy_coeff=entropy_coeff)
+    torch.manual_seed(0)
+    col = LeanCollector(t, 64, 16, seed=0)
+    net, actor, critic = build_modules(col.obs_dim, col.act_dim, cfg)
+    with torch.no_grad():
+        net.body[-1].weight.normal_(0, 0.3)
+        critic.module[-1].weight.normal_(0, 0.3)
+    data = col.collect(net)
+    data["next"].set("reward", data["next", "reward"] * cfg.reward_scale)
+    ref = data.clone()
+    with torch.no_grad():
+        GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, average_gae=False)(ref)
+        data.set("state_value", critic.module(data["observation"]))
+        data["next"].set("state_value", critic.module(data["next", "observation"]))
+        GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=None, average_gae=False)(data)
+    for key in ("advantage", "value_target"):
+        assert torch.equal(data[key], ref[key]), key
+    loss = ClipPPOLoss(actor, critic, clip_epsilon=cfg.clip_epsilon, entropy_bonus=entropy_coeff > 0,
+                       entropy_coeff=entropy_coeff, critic_coeff=cfg.critic_coeff, loss_critic_type="l2",
+                       normalize_advantage=True)
+    loss.set_keys(sample_log_prob="sample_log_prob")
+    params = list(loss.parameters())
+    keys = ["observation", "action", "sample_log_prob", "advantage", "value_target"]
+    flat = data.select(*keys).reshape(-1)
+    for idx in torch.randperm(flat.numel()).split(256)[:3]:
+        out = loss(flat[idx])
+        expected = out["loss_objective"] + out["loss_critic"] + out.get("loss_entropy", 0.0)
+        mb = TensorDict({k: flat[k][idx] for k in keys}, batch_size=[len(idx)])
+        got = clip_ppo_loss(loss, net, critic.module, *(mb[k] for k in keys))
+        assert torch.equal(got, expected)
+        g_exp = torch.autograd.grad(expected, params)
+        g_got = torch.autograd.grad(got, params)
+        assert all(torch.equal(a, b) for a, b in zip(g_got, g_exp))

@@ -18,7 +18,9 @@ from pathlib import Path
 from typing import Callable
 
 import torch
+import torch.nn.functional as F
 from tensordict.nn import TensorDictModule
+from torchrl._utils import _standardize
 from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
@@ -104,6 +106,34 @@ STALL_FRAMES = 500_000
 STALL_STD = 0.3
 RELEASE_SUCCESS = 0.1
 _NO_FLOOR = 1e-4
+
+
+def clip_ppo_loss(loss: ClipPPOLoss, net: GaussianPolicyNet, value_net: torch.nn.Module, observation: torch.Tensor,
+                  action: torch.Tensor, sample_log_prob: torch.Tensor, advantage: torch.Tensor,
+                  value_target: torch.Tensor) -> torch.Tensor:
+    """``loss_objective + loss_critic + loss_entropy`` of ``loss(td)`` for one minibatch, bit for bit, from plain tensors.
+
+    The same operations in the same order as :class:`ClipPPOLoss`'s forward
+    for the way :func:`train` configures it (standardized advantage, clipped
+    ratio, analytic entropy of the :class:`IndependentNormal`, squared-error
+    critic, mean reduction), without the TensorDict bookkeeping and the
+    logging-only outputs (ESS, KL, clip fraction) around them: the value and
+    its gradients equal TorchRL's exactly
+    (``tests/test_learning.py::test_plain_tensor_loss_is_clip_ppo_loss_bit_for_bit``).
+    ``value_net`` is the critic's module (``ValueOperator.module``).
+    """
+    advantage = _standardize(advantage)
+    loc, scale = net(observation)
+    dist = IndependentNormal(loc, scale, tanh_loc=False)
+    log_weight = (dist.log_prob(action) - sample_log_prob).unsqueeze(-1)
+    gain1 = log_weight.exp() * advantage
+    gain2 = log_weight.clamp(*loss._clip_bounds).exp() * advantage
+    gain = torch.stack([gain1, gain2], -1).min(dim=-1).values
+    total = (-gain).mean()
+    total = total + (loss.critic_coeff * F.mse_loss(value_target, value_net(observation), reduction="none")).mean()
+    if loss.entropy_bonus:
+        total = total + (-loss.entropy_coeff * dist.entropy().unsqueeze(-1)).mean()
+    return total
 
 
 def _explore(net: GaussianPolicyNet, row: dict, frames_done: int) -> None:
@@ -223,7 +253,9 @@ def train(
         normalize_advantage=True,
     )
     loss.set_keys(sample_log_prob="sample_log_prob")
-    gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, average_gae=False)
+    # The values come from the critic's module directly (the same numbers TorchRL's vmapped call
+    # gives, at a third of its cost); TorchRL's GAE does the recursion.
+    gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=None, average_gae=False)
     optim = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
 
     frames_done, wall_before = 0, 0.0
@@ -295,17 +327,24 @@ def train(
                 }
                 nxt.set("reward", nxt.get("reward") * cfg.reward_scale)
                 with torch.no_grad():
+                    data.set("state_value", critic.module(data.get("observation")))
+                    nxt.set("state_value", critic.module(nxt.get("observation")))
                     gae(data)
-                flat = data.select(*keys).reshape(-1)
-                n = flat.numel()
+                # One (frames, columns) tensor: a minibatch is one gather, split into its columns.
+                cols = [data.get(k).reshape(data.numel(), -1) for k in keys]
+                table = torch.cat(cols, dim=1)
+                widths = [c.shape[1] for c in cols]
+                n = table.shape[0]
                 mb = min(cfg.minibatch_size, n)
                 for _ in range(cfg.epochs):
                     perm = torch.randperm(n)
                     for start in range(0, n - mb + 1, mb):
-                        out = loss(flat[perm[start : start + mb]])
-                        total = out["loss_objective"] + out["loss_critic"]
-                        if "loss_entropy" in out.keys():
-                            total = total + out["loss_entropy"]
+                        # Contiguous columns: a reduction over a strided view (the advantage's mean and
+                        # std) sums in another order and differs from TorchRL's in the last bits.
+                        obs, act, logp, adv, target = (
+                            c.contiguous() for c in table[perm[start : start + mb]].split(widths, dim=1)
+                        )
+                        total = clip_ppo_loss(loss, net, critic.module, obs, act, logp.squeeze(-1), adv, target)
                         optim.zero_grad()
                         total.backward()
                         torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
