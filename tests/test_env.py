@@ -150,3 +150,19 @@ def test_reused_distances_give_the_same_episodes_bit_for_bit(name):
     full_d = a.collider.min_distance_m(pos, quat)
     part = a.collider.min_distance_m(pos, quat, active=mask)
     assert np.array_equal(part[mask], full_d[mask]) and not part[~mask].any()
+
+
+def test_scene_copies_are_the_single_scene_geom_for_geom(peg):
+    # The copies' geoms are unnamed (the name check made compiling 256 copies twice as slow);
+    # every copy still has the single scene's geoms, in the same order, with the same numbers.
+    import mujoco
+
+    from agile_learning.scene import scene_xml
+
+    one = mujoco.MjModel.from_xml_string(scene_xml(peg.name, peg.geoms()))
+    many = mujoco.MjModel.from_xml_string(scene_xml(peg.name, peg.geoms(), n_copies=4))
+    assert many.ngeom == 4 * one.ngeom and many.nbody == 4 * (one.nbody - 1) + 1
+    for field in ("geom_type", "geom_size", "geom_pos", "geom_quat", "geom_contype", "geom_conaffinity",
+                  "geom_margin", "geom_gap", "geom_condim", "geom_rbound", "geom_aabb"):
+        np.testing.assert_array_equal(getattr(many, field), np.tile(getattr(one, field), (4,) + (1,) * (getattr(one, field).ndim - 1)), err_msg=field)
+    assert many.body("object_3").id == 8  # found by name: the bodies keep theirs

@@ -14,13 +14,14 @@ def _fmt(values) -> str:
 
 
 def _geom_xml(g: dict, suffix: str, rgba: str) -> str:
+    # Geoms of copies stay unnamed: MuJoCo's name check grows quadratically (the 256-copy peg scene
+    # compiled in 1.3 s with geom names, 0.6 s without; nothing looks a copy's geom up by name).
+    name = f'name="{g["name"]}" ' if not suffix else ""
     if g["type"] == "mesh":  # the asset is declared once (mesh_assets_xml); MuJoCo collides its convex hull
-        # Copies stay unnamed: MuJoCo's name check grows quadratically and hull sets are large.
-        name = f'name="{g["name"]}" ' if not suffix else ""
         return (f'<geom {name}type="mesh" mesh="{g["name"]}" pos="{_fmt(g.get("pos_m", (0, 0, 0)))}" '
                 f'quat="{_fmt(g.get("quat_wxyz", (1, 0, 0, 0)))}" rgba="{rgba}"/>')
     return (
-        f'<geom name="{g["name"]}{suffix}" type="{g["type"]}" size="{_fmt(g["size_m"])}" '
+        f'<geom {name}type="{g["type"]}" size="{_fmt(g["size_m"])}" '
         f'pos="{_fmt(g["pos_m"])}" quat="{_fmt(g["quat_wxyz"])}" rgba="{rgba}"/>'
     )
 
