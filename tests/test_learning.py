@@ -335,3 +335,22 @@ def test_plain_tensor_loss_is_clip_ppo_loss_bit_for_bit(entropy_coeff):
         g_exp = torch.autograd.grad(expected, params)
         g_got = torch.autograd.grad(got, params)
         assert all(torch.equal(a, b) for a, b in zip(g_got, g_exp))
+
+
+def test_checkpoints_at_most_every_save_every_s_and_csv_rows_follow_them(tmp_path, monkeypatch):
+    import agile_learning.ppo as ppo
+
+    t = task("peg_in_hole")
+    saves = []
+    real = ppo.atomic_torch_save
+    monkeypatch.setattr(ppo, "atomic_torch_save", lambda obj, path: saves.append(obj["frames"]) or real(obj, path))
+    monkeypatch.setattr(ppo, "SAVE_EVERY_S", 1e9)
+    res = train(t, small(t, frames=4 * 2048), tmp_path, seed=0, eval_every=0, write_nominal=False)
+    assert [r["frames"] for r in res.history] == [2048, 4096, 6144, 8192]
+    assert saves == [0, 8192]  # the first one before any batch, then only the last batch
+    assert _csv_steps(tmp_path / "logs" / "scalars" / "reward.csv") == [2048, 4096, 6144, 8192]
+    monkeypatch.setattr(ppo, "SAVE_EVERY_S", 0.0)
+    saves.clear()
+    train(t, small(t, frames=6 * 2048), tmp_path, seed=0, resume=True, eval_every=0, write_nominal=False)
+    assert saves == [10240, 12288]  # every batch
+    assert _csv_steps(tmp_path / "logs" / "scalars" / "reward.csv") == [2048 * i for i in range(1, 7)]

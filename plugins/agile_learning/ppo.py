@@ -1,10 +1,13 @@
 """PPO with TorchRL: a lean rollout + GAE + ClipPPOLoss, Gaussian actor and value MLP.
 
 :func:`train` is what ``agile learn`` runs. It writes into ``out_dir``:
-``checkpoint.pt`` (atomically, after every batch: networks, optimizer, frame
-count, RNG state), ``policy.pt`` (the actor only), the CSV curves under
-``logs/`` and finally ``nominal.npz``. ``resume=True`` continues from the
-checkpoint with the frame count it had reached.
+``checkpoint.pt`` (atomically, after a batch, at most every ``SAVE_EVERY_S``
+seconds and always after the last one: networks, optimizer, frame count, RNG
+state), ``policy.pt`` (the actor only, with the checkpoint), the CSV curves
+under ``logs/`` (the rows of the batches a checkpoint holds, written after it)
+and finally ``nominal.npz``. ``resume=True`` continues from the checkpoint with
+the frame count it had reached; a run killed with SIGKILL loses at most the
+batches of the last ``SAVE_EVERY_S`` seconds.
 """
 
 from __future__ import annotations
@@ -42,6 +45,10 @@ from agile_core.task_file import PPOSettings
 CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.pt"
 NOMINAL = "nominal.npz"
+# The checkpoint (and policy.pt) is written at most this often during training, and always
+# after the last batch, on SIGINT and when ``stop_at`` is met: writing both after every
+# 8k-frame peg batch was 0.3 s of a 12 s, 262k-frame run.
+SAVE_EVERY_S = 5.0
 
 
 class TrainingInterrupted(AgileError):
@@ -279,12 +286,24 @@ def train(
     result = TrainResult(frames=frames_done, wall_s=wall_before, out_dir=out_dir)
     end = planned_frames(cfg, frames_done)
     t0 = time.perf_counter()
-    saved = {"frames": frames_done, "wall_s": wall_before}
+    saved = {"frames": frames_done, "wall_s": wall_before, "at": t0}
 
     def save(frames: int, wall: float) -> None:
         atomic_torch_save(_checkpoint(task.name, frames, net, critic, optim, cfg, seed, wall), ckpt_path)
         save_policy(out_dir / POLICY, task.name, net, frames)
-        saved.update(frames=frames, wall_s=wall)
+        saved.update(frames=frames, wall_s=wall, at=time.perf_counter())
+
+    pending: list[dict] = []  # rows of the batches since the last checkpoint
+
+    def flush(frames: int, wall: float) -> None:
+        # Checkpoint first, then its CSV rows: a kill in between loses log rows, never logs
+        # frames the checkpoint does not have (which --resume would log again).
+        save(frames, wall)
+        for row in pending:
+            for k, v in row.items():
+                if k != "frames":
+                    logger.log_scalar(k, v, step=row["frames"])
+        pending.clear()
 
     sigint = _deferred_sigint()
     interrupt = sigint.__enter__()
@@ -360,19 +379,21 @@ def train(
                     ev = policy_stats(task, net, eval_episodes, seed=10_000 + batch_i)
                     row.update(eval_success=ev["success_rate"], eval_collision=ev["collision_rate"],
                                eval_steps=ev["mean_steps"])
-                # Checkpoint first, then the CSV rows: a kill in between loses a log row, never
-                # logs frames the checkpoint does not have (which --resume would log again).
-                save(frames_done, wall)
+                stop = bool(stop_at and row.get("eval_success", 0.0) >= stop_at[0]
+                            and row.get("eval_collision", 1.0) <= stop_at[1])
+                pending.append(row)
+                if (interrupt["requested"] or stop or frames_done >= end
+                        or time.perf_counter() - saved["at"] >= SAVE_EVERY_S):
+                    flush(frames_done, wall)
                 if interrupt["requested"]:
                     raise KeyboardInterrupt
-                for k, v in row.items():
-                    if k != "frames":
-                        logger.log_scalar(k, v, step=row["frames"])
                 result.history.append(row)
                 if on_batch:
                     on_batch(row)
-                if stop_at and row.get("eval_success", 0.0) >= stop_at[0] and row.get("eval_collision", 1.0) <= stop_at[1]:
+                if stop:
                     break
+            if saved["frames"] != frames_done:  # the remote collector ended early
+                flush(frames_done, wall)
             if remote is not None:
                 remote.shutdown()
             result.run_wall_s = time.perf_counter() - t0
