@@ -9,6 +9,8 @@ we only read the signed contact distances back per copy.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import mujoco
 
@@ -19,14 +21,15 @@ from agile_learning.scene import copy_offsets_m, scene_xml
 # model holds at most this many and larger batches are checked in chunks.
 MAX_COPIES = 256
 MAX_GEOMS = 2816  # ... and at most this many geoms (a task of CAD hulls has many per copy)
-_MODELS: dict[tuple[str, int], mujoco.MjModel] = {}
+_MODELS: dict[tuple[str, str, int], mujoco.MjModel] = {}
 
 
 def _model(name: str, geoms: list[dict], n: int) -> mujoco.MjModel:
-    xml = scene_xml(name, geoms, n_copies=n)
-    key = (xml, n)
+    # Keyed by the geoms' exact values, not the scene text: writing the 256-copy XML costs 40 ms,
+    # and every evaluation during training builds a collider.
+    key = (name, json.dumps(geoms, sort_keys=True, default=lambda v: np.asarray(v).tolist()), n)
     if key not in _MODELS:  # compiled models are reused by every env/evaluation of the task
-        _MODELS[key] = mujoco.MjModel.from_xml_string(xml)
+        _MODELS[key] = mujoco.MjModel.from_xml_string(scene_xml(name, geoms, n_copies=n))
     return _MODELS[key]
 
 
