@@ -1,10 +1,13 @@
 """PPO with TorchRL: a lean rollout + GAE + ClipPPOLoss, Gaussian actor and value MLP.
 
 :func:`train` is what ``agile learn`` runs. It writes into ``out_dir``:
-``checkpoint.pt`` (atomically, after every batch: networks, optimizer, frame
-count, RNG state), ``policy.pt`` (the actor only), the CSV curves under
-``logs/`` and finally ``nominal.npz``. ``resume=True`` continues from the
-checkpoint with the frame count it had reached.
+``checkpoint.pt`` (atomically, after a batch, at most every ``SAVE_EVERY_S``
+seconds and always after the last one: networks, optimizer, frame count, RNG
+state), ``policy.pt`` (the actor only, with the checkpoint), the CSV curves
+under ``logs/`` (the rows of the batches a checkpoint holds, written after it)
+and finally ``nominal.npz``. ``resume=True`` continues from the checkpoint with
+the frame count it had reached; a run killed with SIGKILL loses at most the
+batches of the last ``SAVE_EVERY_S`` seconds.
 """
 
 from __future__ import annotations
@@ -18,7 +21,9 @@ from pathlib import Path
 from typing import Callable
 
 import torch
+import torch.nn.functional as F
 from tensordict.nn import TensorDictModule
+from torchrl._utils import _standardize
 from torchrl.modules import IndependentNormal, ProbabilisticActor, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
@@ -40,6 +45,10 @@ from agile_core.task_file import PPOSettings
 CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.pt"
 NOMINAL = "nominal.npz"
+# The checkpoint (and policy.pt) is written at most this often during training, and always
+# after the last batch, on SIGINT and when ``stop_at`` is met: writing both after every
+# 8k-frame peg batch was 0.3 s of a 12 s, 262k-frame run.
+SAVE_EVERY_S = 5.0
 
 
 class TrainingInterrupted(AgileError):
@@ -104,6 +113,34 @@ STALL_FRAMES = 500_000
 STALL_STD = 0.3
 RELEASE_SUCCESS = 0.1
 _NO_FLOOR = 1e-4
+
+
+def clip_ppo_loss(loss: ClipPPOLoss, net: GaussianPolicyNet, value_net: torch.nn.Module, observation: torch.Tensor,
+                  action: torch.Tensor, sample_log_prob: torch.Tensor, advantage: torch.Tensor,
+                  value_target: torch.Tensor) -> torch.Tensor:
+    """``loss_objective + loss_critic + loss_entropy`` of ``loss(td)`` for one minibatch, bit for bit, from plain tensors.
+
+    The same operations in the same order as :class:`ClipPPOLoss`'s forward
+    for the way :func:`train` configures it (standardized advantage, clipped
+    ratio, analytic entropy of the :class:`IndependentNormal`, squared-error
+    critic, mean reduction), without the TensorDict bookkeeping and the
+    logging-only outputs (ESS, KL, clip fraction) around them: the value and
+    its gradients equal TorchRL's exactly
+    (``tests/test_learning.py::test_plain_tensor_loss_is_clip_ppo_loss_bit_for_bit``).
+    ``value_net`` is the critic's module (``ValueOperator.module``).
+    """
+    advantage = _standardize(advantage)
+    loc, scale = net(observation)
+    dist = IndependentNormal(loc, scale, tanh_loc=False)
+    log_weight = (dist.log_prob(action) - sample_log_prob).unsqueeze(-1)
+    gain1 = log_weight.exp() * advantage
+    gain2 = log_weight.clamp(*loss._clip_bounds).exp() * advantage
+    gain = torch.stack([gain1, gain2], -1).min(dim=-1).values
+    total = (-gain).mean()
+    total = total + (loss.critic_coeff * F.mse_loss(value_target, value_net(observation), reduction="none")).mean()
+    if loss.entropy_bonus:
+        total = total + (-loss.entropy_coeff * dist.entropy().unsqueeze(-1)).mean()
+    return total
 
 
 def _explore(net: GaussianPolicyNet, row: dict, frames_done: int) -> None:
@@ -223,7 +260,9 @@ def train(
         normalize_advantage=True,
     )
     loss.set_keys(sample_log_prob="sample_log_prob")
-    gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=critic, average_gae=False)
+    # The values come from the critic's module directly (the same numbers TorchRL's vmapped call
+    # gives, at a third of its cost); TorchRL's GAE does the recursion.
+    gae = GAE(gamma=cfg.gamma, lmbda=cfg.lmbda, value_network=None, average_gae=False)
     optim = torch.optim.Adam(loss.parameters(), lr=cfg.lr)
 
     frames_done, wall_before = 0, 0.0
@@ -247,12 +286,24 @@ def train(
     result = TrainResult(frames=frames_done, wall_s=wall_before, out_dir=out_dir)
     end = planned_frames(cfg, frames_done)
     t0 = time.perf_counter()
-    saved = {"frames": frames_done, "wall_s": wall_before}
+    saved = {"frames": frames_done, "wall_s": wall_before, "at": t0}
 
     def save(frames: int, wall: float) -> None:
         atomic_torch_save(_checkpoint(task.name, frames, net, critic, optim, cfg, seed, wall), ckpt_path)
         save_policy(out_dir / POLICY, task.name, net, frames)
-        saved.update(frames=frames, wall_s=wall)
+        saved.update(frames=frames, wall_s=wall, at=time.perf_counter())
+
+    pending: list[dict] = []  # rows of the batches since the last checkpoint
+
+    def flush(frames: int, wall: float) -> None:
+        # Checkpoint first, then its CSV rows: a kill in between loses log rows, never logs
+        # frames the checkpoint does not have (which --resume would log again).
+        save(frames, wall)
+        for row in pending:
+            for k, v in row.items():
+                if k != "frames":
+                    logger.log_scalar(k, v, step=row["frames"])
+        pending.clear()
 
     sigint = _deferred_sigint()
     interrupt = sigint.__enter__()
@@ -295,17 +346,24 @@ def train(
                 }
                 nxt.set("reward", nxt.get("reward") * cfg.reward_scale)
                 with torch.no_grad():
+                    data.set("state_value", critic.module(data.get("observation")))
+                    nxt.set("state_value", critic.module(nxt.get("observation")))
                     gae(data)
-                flat = data.select(*keys).reshape(-1)
-                n = flat.numel()
+                # One (frames, columns) tensor: a minibatch is one gather, split into its columns.
+                cols = [data.get(k).reshape(data.numel(), -1) for k in keys]
+                table = torch.cat(cols, dim=1)
+                widths = [c.shape[1] for c in cols]
+                n = table.shape[0]
                 mb = min(cfg.minibatch_size, n)
                 for _ in range(cfg.epochs):
                     perm = torch.randperm(n)
                     for start in range(0, n - mb + 1, mb):
-                        out = loss(flat[perm[start : start + mb]])
-                        total = out["loss_objective"] + out["loss_critic"]
-                        if "loss_entropy" in out.keys():
-                            total = total + out["loss_entropy"]
+                        # Contiguous columns: a reduction over a strided view (the advantage's mean and
+                        # std) sums in another order and differs from TorchRL's in the last bits.
+                        obs, act, logp, adv, target = (
+                            c.contiguous() for c in table[perm[start : start + mb]].split(widths, dim=1)
+                        )
+                        total = clip_ppo_loss(loss, net, critic.module, obs, act, logp.squeeze(-1), adv, target)
                         optim.zero_grad()
                         total.backward()
                         torch.nn.utils.clip_grad_norm_(params, cfg.max_grad_norm)
@@ -321,19 +379,21 @@ def train(
                     ev = policy_stats(task, net, eval_episodes, seed=10_000 + batch_i)
                     row.update(eval_success=ev["success_rate"], eval_collision=ev["collision_rate"],
                                eval_steps=ev["mean_steps"])
-                # Checkpoint first, then the CSV rows: a kill in between loses a log row, never
-                # logs frames the checkpoint does not have (which --resume would log again).
-                save(frames_done, wall)
+                stop = bool(stop_at and row.get("eval_success", 0.0) >= stop_at[0]
+                            and row.get("eval_collision", 1.0) <= stop_at[1])
+                pending.append(row)
+                if (interrupt["requested"] or stop or frames_done >= end
+                        or time.perf_counter() - saved["at"] >= SAVE_EVERY_S):
+                    flush(frames_done, wall)
                 if interrupt["requested"]:
                     raise KeyboardInterrupt
-                for k, v in row.items():
-                    if k != "frames":
-                        logger.log_scalar(k, v, step=row["frames"])
                 result.history.append(row)
                 if on_batch:
                     on_batch(row)
-                if stop_at and row.get("eval_success", 0.0) >= stop_at[0] and row.get("eval_collision", 1.0) <= stop_at[1]:
+                if stop:
                     break
+            if saved["frames"] != frames_done:  # the remote collector ended early
+                flush(frames_done, wall)
             if remote is not None:
                 remote.shutdown()
             result.run_wall_s = time.perf_counter() - t0
