@@ -512,8 +512,8 @@ def test_tasks_path_pointing_nowhere_warns(tmp_path, monkeypatch, cli):
 
 @pytest.mark.slow
 def test_learn_with_a_fixed_seed_gives_the_same_policy(tmp_path):
-    # Issue 16 item 5 for `agile learn`: the same seed gives the same weights bit for bit
-    # (measured: also across 1 and 2 torch threads for this network size).
+    # Issue 16 item 5 for `agile learn`: the same seed gives the same weights bit for bit, whatever thread
+    # count the caller set (train() pins torch to one thread; two threads change a gradient's last bits).
     import torch
 
     from agile_learning.policy import load_policy
