@@ -354,3 +354,28 @@ def test_checkpoints_at_most_every_save_every_s_and_csv_rows_follow_them(tmp_pat
     train(t, small(t, frames=6 * 2048), tmp_path, seed=0, resume=True, eval_every=0, write_nominal=False)
     assert saves == [10240, 12288]  # every batch
     assert _csv_steps(tmp_path / "logs" / "scalars" / "reward.csv") == [2048 * i for i in range(1, 7)]
+
+
+def test_exploration_floor_holds_a_run_that_succeeds_rarely_not_only_one_that_never_does():
+    """After STALL_FRAMES without a batch at RELEASE_SUCCESS the scale is held up; a batch at it releases it for good.
+
+    A run at a few per cent success (the mean stuck in the dead band along one axis, goals straight above still
+    reached) is stalled too: the rule that only counted zero successes let one train 2 M frames at 2 %.
+    """
+    from agile_learning.policy import GaussianPolicyNet
+    from agile_learning.ppo import RELEASE_SUCCESS, STALL_FRAMES, STALL_STD, _explore
+
+    net = GaussianPolicyNet(6, 3, [8])
+    _explore(net, {"success_rate": 0.05}, STALL_FRAMES - 1)
+    assert float(net.std_min) < STALL_STD and not bool(net.explored)  # too early to call it stalled
+    _explore(net, {"success_rate": 0.05}, STALL_FRAMES)
+    assert float(net.std_min) == pytest.approx(STALL_STD) and not bool(net.explored)
+    _explore(net, {"success_rate": RELEASE_SUCCESS}, STALL_FRAMES + 1)
+    assert float(net.std_min) < STALL_STD and bool(net.explored)
+    _explore(net, {"success_rate": 0.0}, 10 * STALL_FRAMES)  # once explored, never again
+    assert float(net.std_min) < STALL_STD
+
+    early = GaussianPolicyNet(6, 3, [8])
+    _explore(early, {"success_rate": 0.5}, 1)  # a run that learns quickly never gets the floor
+    _explore(early, {"success_rate": 0.0}, STALL_FRAMES)
+    assert bool(early.explored) and float(early.std_min) < STALL_STD

@@ -103,12 +103,13 @@ def build_modules(obs_dim: int, act_dim: int, cfg: PPOSettings):
     return net, actor, critic
 
 
-# Exploration that has stalled: after STALL_FRAMES without a single success the
-# policy has usually settled on standing still inside the dead band (every
-# probing move is blocked, -10 each), and a small scale never leaves the band
-# again. Its scale is then held at >= STALL_STD until a batch succeeds in
-# RELEASE_SUCCESS of its episodes (the connector's latch needs a sideways move
-# of ~1 mm before the plug can rise at all).
+# Exploration that has stalled: after STALL_FRAMES in which no batch succeeded in RELEASE_SUCCESS of its
+# episodes, the policy has usually settled on standing still inside the dead band in some direction -- every
+# probing move in the latched socket is blocked (-10 each), or a sideways move in the hole was, so the mean
+# never leaves the band along that axis and only goals straight above are reached -- and a small scale never
+# leaves the band again. Its scale is then held at >= STALL_STD until a batch succeeds in RELEASE_SUCCESS of
+# its episodes. (Counting only runs with no success at all missed the second kind: an imported pin-in-hole,
+# seed 0, stayed at 2 % held-out success for 2 M frames with y never moved; docs/performance.md.)
 STALL_FRAMES = 500_000
 STALL_STD = 0.3
 RELEASE_SUCCESS = 0.1
@@ -147,11 +148,10 @@ def _explore(net: GaussianPolicyNet, row: dict, frames_done: int) -> None:
     """Raise or release the exploration floor ``net.std_min`` after a batch (the state lives in the net)."""
     if bool(net.explored):
         return
-    floor_on = float(net.std_min) > _NO_FLOOR
-    if row["success_rate"] >= (RELEASE_SUCCESS if floor_on else 1e-9):
+    if row["success_rate"] >= RELEASE_SUCCESS:
         net.std_min.fill_(_NO_FLOOR)
         net.explored.fill_(True)
-    elif frames_done >= STALL_FRAMES and not floor_on:
+    elif frames_done >= STALL_FRAMES and float(net.std_min) <= _NO_FLOOR:
         net.std_min.fill_(STALL_STD)
 
 
