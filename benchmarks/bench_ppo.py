@@ -1,8 +1,10 @@
 """PPO time to 95 %: our TorchRL PPO vs Stable-Baselines3 PPO on our three tasks, 3 seeds each.
 
 Both learn the same kinematic env (:class:`KinematicBatch`; SB3 through a
-``VecEnv`` adapter over the same batched MuJoCo checks), in the same run and
-process, one after the other. Success is measured the same way for both: a
+``VecEnv`` adapter over the same batched MuJoCo checks), in the same run: two
+trainings at a time (``--workers``), each in its own process on one torch
+thread, ours beside ours and then SB3 beside SB3, so both sides share the two
+cores alike (and the bench fits in 20 minutes). Success is measured the same way for both: a
 deterministic rollout on 200 held-out goals every ``--eval-every-frames``
 frames (counted in both clocks); the clock stops at the first evaluation with
 success >= 0.95 and collision <= 0.05.
@@ -28,10 +30,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import statistics
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -165,6 +169,15 @@ def run_sb3(task, seed: int, cap_s: float, defaults: bool, eval_every_frames: in
             "fps": model.num_timesteps / wall}
 
 
+def _job(kind: str, task_name: str, seed: int, cap_s: float, eval_every_frames: int) -> dict:
+    """One capped training in a worker process, on one torch thread (``kind``: ours, sb3-defaults, sb3-our-shape)."""
+    torch.set_num_threads(1)
+    task = AssemblyTask(PROJECT / "tasks" / task_name)
+    if kind == "ours":
+        return run_ours(task, seed, cap_s, eval_every_frames)
+    return run_sb3(task, seed, cap_s, kind == "sb3-defaults", eval_every_frames)
+
+
 def _median_time(runs: list[dict], cap: float) -> float:
     return statistics.median([r["time_s"] if r["time_s"] is not None else cap for r in runs])
 
@@ -184,37 +197,48 @@ def main() -> None:
                          "slowest; one seed keeps the bench inside 20 minutes)")
     ap.add_argument("--min-peer-cap-s", type=float, default=30.0)
     ap.add_argument("--eval-every-frames", type=int, default=32768)
+    ap.add_argument("--workers", type=int, default=2,
+                    help="trainings at a time, one torch thread each (2: one per core; ours run beside ours, SB3 "
+                         "beside SB3, so both sides share the machine alike)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     seeds = [int(s) for s in args.seeds.split(",")]
+    default_seeds = [int(s) for s in args.sb3_default_seeds.split(",") if s.strip()]
+    tasks = args.tasks.split(",")
     load_before = os.getloadavg()[0]
     t_start = time.perf_counter()
     per_task = {}
-    for name in args.tasks.split(","):
-        task = AssemblyTask(PROJECT / "tasks" / name)
-        ours = [run_ours(task, s, args.cap_s, args.eval_every_frames) for s in seeds]
-        t_ours = _median_time(ours, args.cap_s)
-        peer_cap = max(args.min_peer_cap_s, args.cap_factor * t_ours)
-        peers = {}
-        default_seeds = [int(s) for s in args.sb3_default_seeds.split(",") if s.strip()]
-        for label, defaults, peer_seeds in (("sb3-defaults", True, default_seeds), ("sb3-our-shape", False, seeds)):
-            if peer_seeds:
-                peers[label] = [run_sb3(task, s, peer_cap, defaults, args.eval_every_frames) for s in peer_seeds]
-        label = min(peers, key=lambda k: _median_time(peers[k], peer_cap))
-        t_peer = _median_time(peers[label], peer_cap)
+    with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        # Ours first, every task (their medians set SB3's caps), then every SB3 run.
+        ours_f = {name: [pool.submit(_job, "ours", name, s, args.cap_s, args.eval_every_frames) for s in seeds]
+                  for name in tasks}
+        ours = {name: [f.result() for f in fs] for name, fs in ours_f.items()}
+        t_ours = {name: _median_time(ours[name], args.cap_s) for name in tasks}
+        peer_cap = {name: max(args.min_peer_cap_s, args.cap_factor * t_ours[name]) for name in tasks}
+        peers_f = {name: {label: [pool.submit(_job, label, name, s, peer_cap[name], args.eval_every_frames)
+                                  for s in peer_seeds]
+                          for label, peer_seeds in (("sb3-defaults", default_seeds), ("sb3-our-shape", seeds))
+                          if peer_seeds}
+                   for name in tasks}
+        peers_all = {name: {k: [f.result() for f in fs] for k, fs in d.items()} for name, d in peers_f.items()}
+    for name in tasks:
+        peers, cap = peers_all[name], peer_cap[name]
+        label = min(peers, key=lambda k: _median_time(peers[k], cap))
+        t_peer = _median_time(peers[label], cap)
         peer_missed = sum(r["time_s"] is None for r in peers[label])
         n_peer = len(peers[label])
         row = {
-            "ours_s": round(t_ours, 1), "peer_s": round(t_peer, 1), "peer": label, "ratio": round(t_peer / t_ours, 2),
+            "ours_s": round(t_ours[name], 1), "peer_s": round(t_peer, 1), "peer": label,
+            "ratio": round(t_peer / t_ours[name], 2),
             "ratio_is_lower_bound": peer_missed > n_peer // 2,
             # Our median itself is the cap: both sides only give bounds, the ratio is the cap factor.
-            "ratio_is_undetermined": sum(r["time_s"] is None for r in ours) > len(seeds) // 2,
-            "ours_runs": _fmt(ours), "peer_runs": {k: _fmt(v) for k, v in peers.items()},
-            "frames_to_95_ours": int(statistics.median([r["frames"] for r in ours])),
+            "ratio_is_undetermined": sum(r["time_s"] is None for r in ours[name]) > len(seeds) // 2,
+            "ours_runs": _fmt(ours[name]), "peer_runs": {k: _fmt(v) for k, v in peers.items()},
+            "frames_to_95_ours": int(statistics.median([r["frames"] for r in ours[name]])),
             "frames_to_95_peer": int(statistics.median([r["frames"] for r in peers[label]])),
-            "fps_ours": round(statistics.median([r["fps"] for r in ours])),
+            "fps_ours": round(statistics.median([r["fps"] for r in ours[name]])),
             "fps_peer": {k: round(statistics.median([r["fps"] for r in v])) for k, v in peers.items()},
-            "ours_missed": sum(r["time_s"] is None for r in ours), "peer_cap_s": round(peer_cap, 1),
+            "ours_missed": sum(r["time_s"] is None for r in ours[name]), "peer_cap_s": round(cap, 1),
         }
         per_task[name] = row
         print(json.dumps({"task": name, **row}), flush=True)
@@ -229,7 +253,8 @@ def main() -> None:
     notes.append(f"target success>={TARGET[0]} & collision<={TARGET[1]} on {EVAL_EPISODES} held-out goals "
                  f"(deterministic) every {args.eval_every_frames} frames; our cap {args.cap_s:.0f} s, "
                  f"SB3 cap {args.cap_factor} x our median")
-    notes.append(f"2 shared cores, load average {load_before:.1f} at start, {os.getloadavg()[0]:.1f} at end; "
+    notes.append(f"{args.workers} trainings at a time on 2 cores, load average {load_before:.1f} at start, "
+                 f"{os.getloadavg()[0]:.1f} at end; "
                  f"bench took {time.perf_counter() - t_start:.0f} s")
     print(json.dumps({"bench": "ppo", "ours": w["ours_s"], "peer": w["peer_s"], "unit": "s to 95 %",
                       "ratio": w["ratio"], "better": "lower", "notes": "; ".join(notes)}))
