@@ -102,6 +102,25 @@ def _choose(scores: Sequence[Score]) -> str | None:
     return min(feasible, key=lambda t: t[0])[1] if feasible else None
 
 
+NEAR_TIE_ODDS = 2.0  # a robot whose P(best) is within these odds of the chosen one's is a near-tie
+
+
+def near_ties(scores: Sequence[Score], chosen: str | None) -> list[str]:
+    """The other feasible robots the evaluator cannot tell apart from ``chosen``, best first.
+
+    A robot is a near-tie when the chosen robot is at most :data:`NEAR_TIE_ODDS` times as likely to give
+    the best outcome (``P(best)``): the choice between them is a coin flip the evaluator cannot call, and
+    the report says so instead of presenting it as a confident pick. Empty without probabilities.
+    """
+    by_name = {s.name: s for s in scores}
+    best = by_name.get(chosen) if chosen is not None else None
+    if best is None or best.probability is None or not best.probability > 0:
+        return []
+    close = [s for s in scores if s.name != chosen and s.feasible and s.probability is not None
+             and s.probability * NEAR_TIE_ODDS >= best.probability]
+    return [s.name for s in sorted(close, key=lambda s: -(s.probability or 0.0))]
+
+
 class Cell:
     """The robots of a cell, with their kinematic models built once."""
 
@@ -213,6 +232,7 @@ class Cell:
             task=task.name,
             evaluator=evaluator,
             chosen=chosen,
+            near_tie=near_ties(scores, chosen),
             robots=robots,
             target_pose=_pose_summary(T_world_part),
             realization=realization,

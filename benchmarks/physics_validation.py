@@ -95,7 +95,7 @@ def print_table(d: dict) -> None:
               f"{_f(r[RANK_METRIC])} | {_f(r['rank_physics'], 'd')} | {_f(r['win_rate'], '.3f')} | "
               f"{_f(r['peak_contact_force_n'])} | {r['touched_runs']}/{r['runs']} |")
     tau = "-" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
-    print(f"\nchosen **{d['chosen']}**, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
+    print(f"\nchosen **{d['chosen']}**{''.join(' ≈ ' + n for n in d.get('near_tie', []))}, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
           f"{tau}, TV(probability, win_rate) {_f(d['tv_distance'], '.3f')} over {d['decided_runs']} decided runs; "
           f"verdict **{d['verdict']}** {d['note']}")
     sys.stdout.flush()
@@ -108,7 +108,8 @@ def print_summary(out: list[dict]) -> None:
     for d in out:
         tau = "–" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
         print(f"| {d['task']} | {len(d['robots'])} | {d['localization_mm']:.1f} mm | {d['joint_friction']} | "
-              f"{d['realization']} | {d['chosen']} | {', '.join(d['physics_best_tied'])} | {tau} | "
+              f"{d['realization']} | {d['chosen']}{''.join(' ≈ ' + n for n in d.get('near_tie', []))} | "
+              f"{', '.join(d['physics_best_tied'])} | {tau} | "
               f"{_f(d['tv_distance'], '.3f')} | {d['verdict']} |")
 
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from agile_core.cell import Cell, allocate
+from agile_core.cell import Cell, allocate, near_ties
+from agile_core.interfaces import Score
 from conftest import robot_yaml
 from agile_core.registry import default_registry
 
@@ -129,6 +130,34 @@ def test_table_marks_the_chosen_robot(cli):
     result = cli("allocate", "screwing", "--realization", "paper")
     assert result.exit_code == 0, result.output
     assert "★panda" in result.stdout and "screwing: chosen panda" in result.stdout
+
+
+def _score(name, p, feasible=True):
+    return Score(name=name, feasible=feasible, score=None if p is None else 1.0 - p, probability=p)
+
+
+def test_near_tie_is_every_robot_within_two_to_one_odds_of_the_chosen():
+    scores = [_score("a", 0.40), _score("b", 0.20), _score("c", 0.19), _score("d", 0.21), _score("e", None, False)]
+    assert near_ties(scores, "a") == ["d", "b"]  # c is 0.19 < 0.40 / 2; best first
+    assert near_ties(scores, None) == []
+    assert near_ties([_score("a", 0.9), _score("b", 0.1)], "a") == []
+    # an evaluator without probabilities never declares a tie
+    assert near_ties([Score(name="a", feasible=True, score=1.0), Score(name="b", feasible=True, score=1.0)], "a") == []
+
+
+def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli):
+    """Panda and UR5e on the peg: the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
+    seed swaps them; the report says it cannot choose instead of presenting Panda as a confident pick."""
+    result = cli("allocate", "peg_in_hole", "--json")
+    report = json.loads(result.stdout)
+    p = {r["name"]: r["probability"] for r in report["robots"]}
+    assert report["chosen"] == "panda" and report["near_tie"] == ["ur5e"], p
+    assert "iiwa" not in report["near_tie"]
+    table = cli("allocate", "peg_in_hole").stdout
+    assert "peg_in_hole: chosen panda — a near-tie with ur5e" in table
+    # where the physics does separate them (the screw: Panda wins 8 of 8 runs) the pick is a clear one
+    screw = json.loads(cli("allocate", "screwing", "--json").stdout)
+    assert screw["chosen"] == "panda" and screw["near_tie"] == [], screw["robots"]
 
 
 @pytest.mark.parametrize("evaluator", ["baseline", "threshold"])

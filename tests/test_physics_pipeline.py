@@ -225,3 +225,19 @@ def test_compare_tie_for_best_counts_the_chosen_robot():
     v = compare("t", "aif", [_score("a", 2.0), _score("b", 1.0), _score("c", 3.0)], sims)
     assert v.verdict == "agrees" and v.physics_best == "b" and v.physics_best_tied == ["a", "b"]
     assert [r["rank_physics"] for r in v.rows] == [1, 1, 2]  # a tie shares the rank
+
+
+def test_a_declared_near_tie_is_still_a_disagreement_but_says_so():
+    """The connector's case: the evaluator picks a narrowly over b and declares the near-tie; the physics has b
+    best. The verdict stays 'disagrees' (no goal post moved); the note says the tie was declared."""
+    sims = [_sim("a", 1500, 0.1, 0.7), _sim("b", 2000, 0.1, 0.55), _sim("c", 2500, 0.15, 1.0)]
+    scores = [Score(name=n, feasible=True, score=g, probability=p)
+              for n, g, p in (("a", 1.0, 0.47), ("b", 2.0, 0.46), ("c", 3.0, 0.07))]
+    v = compare("t", "aif", scores, sims)
+    assert v.chosen == "a" and v.near_tie == ["b"] and v.physics_best == "b"
+    assert v.verdict == "disagrees" and not v.agrees and "near-tie" in v.note
+    assert v.as_dict()["near_tie"] == ["b"]
+    # a confident wrong pick has no such note
+    scores[1] = Score(name="b", feasible=True, score=2.0, probability=0.1)
+    v = compare("t", "aif", scores, sims)
+    assert v.verdict == "disagrees" and v.near_tie == [] and v.note == ""

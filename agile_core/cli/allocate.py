@@ -105,7 +105,18 @@ def print_allocation(report) -> None:
         caption=f"evaluator {report.evaluator} · part at ({pose}) · Δx model {report.realization}"
         + (f" + {report.localization_mm:g} mm part localization" if report.localization_mm else ""),
     )
-    typer.echo(f"{report.task}: " + (f"chosen {report.chosen}" if report.chosen else "no robot can do this task"))
+    typer.echo(f"{report.task}: " + (f"chosen {report.chosen}" if report.chosen else "no robot can do this task")
+               + near_tie_text(report))
+
+
+def near_tie_text(report) -> str:
+    """' — a near-tie with ur5e (P(best) 0.427 vs 0.421): ...', or '' when the choice is clear."""
+    if not report.near_tie:
+        return ""
+    p = {r.name: r.probability for r in report.robots}
+    others = ", ".join(f"{n} {p[n]:.3f}" for n in report.near_tie)
+    return (f" — a near-tie with {', '.join(report.near_tie)} (P(best) {report.chosen} {p[report.chosen]:.3f}, "
+            f"{others}): the evaluator cannot tell them apart; either will do as well")
 
 
 def _write_outputs(runs, record: Optional[Path], plot: Optional[Path], assigned: Optional[dict] = None) -> None:
@@ -231,5 +242,6 @@ def register(app: typer.Typer) -> None:
         for run in runs:
             print_allocation(run.report)
         _write_outputs(runs, out / "demo.rrd", out / "demo.png")
-        summary = ", ".join(f"{r.report.task} → {r.report.chosen or 'nobody'}" for r in runs)
+        summary = ", ".join(f"{r.report.task} → {r.report.chosen or 'nobody'}"
+                            + "".join(f" ≈ {n}" for n in r.report.near_tie) for r in runs)
         typer.echo(f"summary: {summary}  ({time.perf_counter() - t0:.1f} s)")

@@ -140,5 +140,7 @@ def register(app: typer.Typer) -> None:
         print_table(f"validate {task}: {evaluator} ({realization}) vs physics ({runs} runs each)", cols, rows)
         tau = "-" if v.kendall_tau is None else f"{v.kendall_tau:+.2f}"
         tv = "-" if v.tv_distance is None else f"{v.tv_distance:.3f}"
-        typer.echo(f"chosen: {v.chosen}  physics best: {', '.join(v.physics_best_tied) or '-'}  Kendall tau-b: {tau}  "
-                   f"TV(probability, win_rate): {tv}  verdict: {v.verdict}" + (f" ({v.note})" if v.note else ""))
+        ties = "".join(f" ≈ {n}" for n in v.near_tie)
+        typer.echo(f"chosen: {v.chosen}{ties}  physics best: {', '.join(v.physics_best_tied) or '-'}  "
+                   f"Kendall tau-b: {tau}  TV(probability, win_rate): {tv}  verdict: {v.verdict}"
+                   + (f" ({v.note})" if v.note else ""))

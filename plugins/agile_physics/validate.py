@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import kendalltau
 
+from agile_core.cell import near_ties
 from agile_physics.simulate import PhysicsOptions, RobotSimulation, simulate_robot
 
 RANK_METRIC = "hold_contact_force_n"
@@ -126,6 +127,7 @@ class Validation:
     chosen: str | None = None
     physics_best: str | None = None
     physics_best_tied: list = field(default_factory=list)  # every robot tied with the best by RANKING
+    near_tie: list = field(default_factory=list)  # robots the evaluator declared a near-tie with its choice
     kendall_tau: float | None = None
     kendall_tau_by: dict = field(default_factory=dict)
     decided_runs: int = 0
@@ -143,6 +145,7 @@ class Validation:
             "chosen": self.chosen,
             "physics_best": self.physics_best,
             "physics_best_tied": self.physics_best_tied,
+            "near_tie": self.near_tie,
             "kendall_tau": self.kendall_tau,
             "kendall_tau_by": self.kendall_tau_by,
             "decided_runs": self.decided_runs,
@@ -186,6 +189,7 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
     v.tv_distance = tv_distance(probs, wr) if decided else None
     scored = [r for r in feas if r["score"] is not None and np.isfinite(r["score"])]
     v.chosen = min(scored, key=lambda r: r["score"])["robot"] if scored else None
+    v.near_tie = near_ties([sc for sc, r in zip(scores, rows) if r["feasible"]], v.chosen)
     measured = [r for r, p in zip(rows, phys) if p is not None]
     if measured:
         v.physics_best_tied = [r["robot"] for r, p in zip(rows, phys) if p == 1.0]
@@ -207,6 +211,10 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
         if v.agrees:
             v.physics_best = v.chosen
         v.verdict = "agrees" if v.agrees else "disagrees"
+        declared = [n for n in v.physics_best_tied if n in v.near_tie]
+        if not v.agrees and declared:
+            # Still a disagreement, but not a confident wrong pick: the report told the user it could not choose.
+            v.note = f"the physics' best {', '.join(declared)} is a near-tie the evaluator declared with {v.chosen}"
     return v
 
 
