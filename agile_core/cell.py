@@ -102,15 +102,15 @@ def _choose(scores: Sequence[Score]) -> str | None:
     return min(feasible, key=lambda t: t[0])[1] if feasible else None
 
 
-NEAR_TIE_ODDS = 2.0  # a robot whose P(best) is within these odds of the chosen one's is a near-tie
+NEAR_TIE_ODDS = 1.5  # chosen : other P(best) of 60 : 40 or closer is a near-tie
 
 
 def near_ties(scores: Sequence[Score], chosen: str | None) -> list[str]:
     """The other feasible robots the evaluator cannot tell apart from ``chosen``, best first.
 
     A robot is a near-tie when the chosen robot is at most :data:`NEAR_TIE_ODDS` times as likely to give
-    the best outcome (``P(best)``): the choice between them is a coin flip the evaluator cannot call, and
-    the report says so instead of presenting it as a confident pick. Empty without probabilities.
+    the best outcome (``P(best)``; between the two, 60 : 40 or closer): the choice between them is close to a
+    coin flip, and the report says so instead of presenting it as a confident pick. Empty without probabilities.
     """
     by_name = {s.name: s for s in scores}
     best = by_name.get(chosen) if chosen is not None else None

@@ -40,8 +40,8 @@ class AllocationReport(BaseModel):
     task: str
     evaluator: str
     chosen: str | None
-    near_tie: list[str] = Field(default_factory=list, description="other robots whose P(best) is within 2:1 odds of "
-                                "the chosen one's: the evaluator cannot tell them apart from it")
+    near_tie: list[str] = Field(default_factory=list, description="other robots whose P(best) is at least 1/1.5 of the "
+                                "chosen one's (60 : 40 or closer): the evaluator cannot tell them apart from it")
     robots: list[RobotReport]
     target_pose: TargetPose = Field(description="measured part pose: pos_m (x, y, z in m), yaw_deg")
     realization: str = Field(description="Δx model: static (paper) or configuration")

@@ -136,9 +136,9 @@ def _score(name, p, feasible=True):
     return Score(name=name, feasible=feasible, score=None if p is None else 1.0 - p, probability=p)
 
 
-def test_near_tie_is_every_robot_within_two_to_one_odds_of_the_chosen():
-    scores = [_score("a", 0.40), _score("b", 0.20), _score("c", 0.19), _score("d", 0.21), _score("e", None, False)]
-    assert near_ties(scores, "a") == ["d", "b"]  # c is 0.19 < 0.40 / 2; best first
+def test_near_tie_is_every_robot_within_60_to_40_of_the_chosen():
+    scores = [_score("a", 0.39), _score("b", 0.26), _score("c", 0.25), _score("d", 0.27), _score("e", None, False)]
+    assert near_ties(scores, "a") == ["d", "b"]  # c: 0.39 : 0.25 is 61 : 39; best first
     assert near_ties(scores, None) == []
     assert near_ties([_score("a", 0.9), _score("b", 0.1)], "a") == []
     # an evaluator without probabilities never declares a tie
@@ -155,7 +155,10 @@ def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli
     assert "iiwa" not in report["near_tie"]
     table = cli("allocate", "peg_in_hole").stdout
     assert "peg_in_hole: chosen panda — a near-tie with ur5e" in table
-    # where the physics does separate them (the screw: Panda wins 8 of 8 runs) the pick is a clear one
+    # where the physics does separate them (the screw: Panda wins 8 of 8 runs) the pick is a clear one, and
+    # so is the paper's Panda at 0.58 against UR5e's 0.33 (64 : 36)
+    paper = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--json").stdout)
+    assert paper["chosen"] == "panda" and paper["near_tie"] == [], paper["robots"]
     screw = json.loads(cli("allocate", "screwing", "--json").stdout)
     assert screw["chosen"] == "panda" and screw["near_tie"] == [], screw["robots"]
 
