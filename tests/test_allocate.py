@@ -155,7 +155,8 @@ def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli
     assert "iiwa" not in report["near_tie"]
     table = cli("allocate", "peg_in_hole").stdout
     assert "peg_in_hole: chosen panda — a near-tie with ur5e" in table
-    # where the physics does separate them (the screw: Panda wins 8 of 8 runs) the pick is a clear one, and
+    # where the probabilities separate them (the screw: 0.83 / 0.10; Panda best in the physics too) the pick
+    # is a clear one, and
     # so is the paper's Panda at 0.58 against UR5e's 0.33 (64 : 36)
     paper = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--json").stdout)
     assert paper["chosen"] == "panda" and paper["near_tie"] == [], paper["robots"]
