@@ -95,7 +95,8 @@ def print_table(d: dict) -> None:
               f"{_f(r[RANK_METRIC])} | {_f(r['rank_physics'], 'd')} | {_f(r['win_rate'], '.3f')} | "
               f"{_f(r['peak_contact_force_n'])} | {r['touched_runs']}/{r['runs']} |")
     tau = "-" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
-    print(f"\nchosen **{d['chosen']}**{''.join(' ≈ ' + n for n in d.get('near_tie', []))}, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
+    ties = "".join(" ≈ " + n for n in d.get("near_tie", []))
+    print(f"\nchosen **{d['chosen']}**{ties}, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
           f"{tau}, TV(probability, win_rate) {_f(d['tv_distance'], '.3f')} over {d['decided_runs']} decided runs; "
           f"verdict **{d['verdict']}** {d['note']}")
     sys.stdout.flush()

@@ -110,7 +110,7 @@ def print_allocation(report) -> None:
 
 
 def near_tie_text(report) -> str:
-    """' — a near-tie with ur5e (P(best) 0.427 vs 0.421): ...', or '' when the choice is clear."""
+    """' — a near-tie with ur5e (P(best) panda 0.427, ur5e 0.421): ...', or '' when the choice is clear."""
     if not report.near_tie:
         return ""
     p = {r.name: r.probability for r in report.robots}
