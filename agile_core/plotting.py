@@ -85,19 +85,27 @@ def figure(runs: Sequence, assigned: dict[str, str | None] | None = None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(runs), 2, figsize=(11, 3.2 * len(runs)), squeeze=False, sharex="row")
-    for row, run in zip(axes, runs):
+    # One panel per row of the evaluator's per-step values: the AIF's two planes, a single row for others.
+    n_rows = [max((g.shape[0] for g in step_scores(run).values()), default=2) for run in runs]
+    n_cols = max(n_rows, default=2)
+    fig, axes = plt.subplots(len(runs), n_cols, figsize=(5.5 * n_cols, 3.2 * len(runs)), squeeze=False,
+                             sharex="row")
+    for row, run, n_used in zip(axes, runs, n_rows):
         series = step_scores(run)
         names = [r.spec.name for r in run.robots]
         marked, label = panel_robot(run, assigned)
-        for p, ax in enumerate(row):
+        aif = run.report.evaluator == "aif"
+        for ax in row[n_used:]:
+            ax.set_visible(False)
+        for p, ax in enumerate(row[:n_used]):
             for name, g in series.items():
                 color = np.array(COLORS[names.index(name) % len(COLORS)]) / 255
                 style = "-" if name == marked else "--"
                 ax.plot(np.arange(1, g.shape[1] + 1), g[p], style, color=color, label=name)
-            ax.set_title(f"{run.report.task} · plane {p} (normal PC{p + 1}) · {label.split(' (')[0]}", fontsize=9)
+            where = f"plane {p} (normal PC{p + 1})" if aif else (f"row {p}" if n_used > 1 else run.report.evaluator)
+            ax.set_title(f"{run.report.task} · {where} · {label.split(' (')[0]}", fontsize=9)
             ax.set_xlabel("path step τ")
-            ax.set_ylabel("G_τ (risk + ambiguity)")
+            ax.set_ylabel("G_τ (risk + ambiguity)" if aif else "score per step")
             ax.grid(alpha=0.3)
             if not series:
                 ax.text(0.5, 0.5, f"evaluator '{run.report.evaluator}' has no per-step G", ha="center",

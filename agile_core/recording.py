@@ -183,14 +183,20 @@ def _blueprint(runs):
 
 
 def _choice_text(report) -> str:
+    """The choice line and every robot's figures (P(best) only from evaluators that give one)."""
+    label = "G" if report.evaluator == "aif" else "score"
     parts = []
     for r in report.robots:
-        if r.feasible:
-            parts.append(f"{r.name}: G={r.score:.4g} P(best)={r.probability:.3f} Δx={r.dx_mm:.4f} mm")
-        else:
+        if not r.feasible:
             parts.append(f"{r.name}: infeasible ({'; '.join(r.reasons)})")
-    head = f"{report.task}: chosen {report.chosen}" if report.chosen else f"{report.task}: no robot can do this task"
-    return head + " — " + ", ".join(parts)
+            continue
+        figures = [f"{label}={r.score:.4g}"]
+        if r.probability is not None:
+            figures.append(f"P(best)={r.probability:.3f}")
+        if r.dx_mm is not None:
+            figures.append(f"Δx={r.dx_mm:.4f} mm")
+        parts.append(f"{r.name}: {' '.join(figures)}")
+    return report.choice_line() + " — " + ", ".join(parts)
 
 
 def _log_evaluation(rr, rec, run, offset: int) -> None:

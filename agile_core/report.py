@@ -51,6 +51,18 @@ class AllocationReport(BaseModel):
     elapsed_ms: float = Field(default=0.0, description="wall-clock time of the allocation; only in "
                               "`agile allocate --json --timings`, so that the default JSON is reproducible")
 
+    def choice_line(self) -> str:
+        """'peg_in_hole: chosen panda — a near-tie with ur5e (P(best) panda 0.427, ur5e 0.421): …' (one line)."""
+        if self.chosen is None:
+            return f"{self.task}: no robot can do this task"
+        line = f"{self.task}: chosen {self.chosen}"
+        if not self.near_tie:
+            return line
+        p = {r.name: r.probability for r in self.robots}
+        shown = ", ".join(f"{n} {p[n]:.3f}" for n in (self.chosen, *self.near_tie))
+        return (f"{line} — a near-tie with {', '.join(self.near_tie)} (P(best) {shown}): the evaluator cannot "
+                "tell them apart; either will do as well")
+
 
 class AssignmentEntry(BaseModel):
     model_config = ConfigDict(extra="forbid")

@@ -239,6 +239,27 @@ def test_recording_verifies_and_has_the_entities(tmp_path, cli):
     assert not list(tmp_path.glob("*.tmp*"))
 
 
+@pytest.mark.parametrize("evaluator", ["baseline", "threshold"])
+def test_recording_and_plot_with_an_evaluator_that_gives_no_probabilities(tmp_path, cli, evaluator):
+    """baseline and threshold score without P(best): the recording's choice text must not need one."""
+    rrd, png = tmp_path / "b.rrd", tmp_path / "b.png"
+    result = cli("allocate", "peg_in_hole", "--evaluator", evaluator, "--record", str(rrd), "--plot", str(png))
+    assert result.exit_code == 0, result.output
+    assert rrd.stat().st_size > 10_000 and png.stat().st_size > 10_000
+    from agile_core.recording import _choice_text
+
+    report = allocate("peg_in_hole", evaluator=evaluator)
+    text = _choice_text(report)
+    assert text.startswith(report.choice_line()) and "P(best)" not in text and "G=" not in text
+
+
+def test_recording_says_a_near_tie():
+    from agile_core.recording import _choice_text
+
+    text = _choice_text(allocate("peg_in_hole"))
+    assert text.startswith("peg_in_hole: chosen panda — a near-tie with ur5e") and "P(best)=0.427" in text
+
+
 def test_policy_option_rolls_out_the_given_policy(cli):
     policy = Path(default_registry().task("peg_in_hole").data_dir) / "policy.pt"
     data = json.loads(cli("allocate", "peg_in_hole", "--policy", str(policy), "--realization", "paper",

@@ -105,18 +105,7 @@ def print_allocation(report) -> None:
         caption=f"evaluator {report.evaluator} · part at ({pose}) · Δx model {report.realization}"
         + (f" + {report.localization_mm:g} mm part localization" if report.localization_mm else ""),
     )
-    typer.echo(f"{report.task}: " + (f"chosen {report.chosen}" if report.chosen else "no robot can do this task")
-               + near_tie_text(report))
-
-
-def near_tie_text(report) -> str:
-    """' — a near-tie with ur5e (P(best) panda 0.427, ur5e 0.421): ...', or '' when the choice is clear."""
-    if not report.near_tie:
-        return ""
-    p = {r.name: r.probability for r in report.robots}
-    others = ", ".join(f"{n} {p[n]:.3f}" for n in report.near_tie)
-    return (f" — a near-tie with {', '.join(report.near_tie)} (P(best) {report.chosen} {p[report.chosen]:.3f}, "
-            f"{others}): the evaluator cannot tell them apart; either will do as well")
+    typer.echo(report.choice_line())
 
 
 def _write_outputs(runs, record: Optional[Path], plot: Optional[Path], assigned: Optional[dict] = None) -> None:
