@@ -18,7 +18,7 @@ import numpy as np
 from agile_core import boundary
 from agile_core.assign import assign
 from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
-                                  outcome_samples, realize_details)
+                                  outcome_samples, realize_details, reference_dx_m)
 from agile_core.errors import AgileError, UnknownNameError, UsageError
 from agile_core.geometry import parse_target_pose, yaw_deg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
@@ -154,11 +154,16 @@ class Cell:
             self._evaluators[key] = self.registry.evaluator(name, **(options or {}))
         return self._evaluators[key]
 
-    def context(self, task, localization_mm: float, outcome_samples: dict | None = None) -> EvaluationContext:
-        """What evaluators may know about the task and the cell."""
-        clearance = boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m)
-        return EvaluationContext(task=task.name, clearance_m=float(clearance), localization_m=localization_mm * 1e-3,
-                                 outcome_samples=outcome_samples, make_evaluator=self.registry.evaluator)
+    def context(self, task, localization_mm: float, outcome_samples: dict | None = None,
+                realization: str = DEFAULT_MODEL) -> EvaluationContext:
+        """What evaluators may know about the task and the cell (``realization``: the Δx model in use)."""
+        clearance = float(boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m))
+        localization_m = localization_mm * 1e-3
+        reference = (reference_dx_m(realization, clearance, localization_m)
+                     if np.isfinite(clearance) and clearance > 0 else None)
+        return EvaluationContext(task=task.name, clearance_m=clearance, localization_m=localization_m,
+                                 outcome_samples=outcome_samples, make_evaluator=self.registry.evaluator,
+                                 reference_dx_m=reference)
 
     def run(
         self,
@@ -208,7 +213,7 @@ class Cell:
             for r, p, d in zip(self.robots, paths, real)
         ]
         samples = outcome_samples([r.spec.name for r in self.robots], real, realization)
-        context = self.context(task, localization_mm, samples)
+        context = self.context(task, localization_mm, samples, realization)
         scores = boundary.evaluate(ev, nominal_world, candidates, context)
         chosen = _choose(scores)
         robots = []
@@ -319,7 +324,8 @@ def run_many(cell: Cell, task_names: Sequence[str], executor=None, **options) ->
         task = cell.registry.task(name)
         runs.append(TaskRun(task=task, robots=list(cell.robots), models=[cell.model(r) for r in cell.robots],
                             evaluator=cell.evaluator(options.get("evaluator", "aif"), options.get("evaluator_options")),
-                            context=cell.context(task, options.get("localization_mm", cell.localization_mm)), **part))
+                            context=cell.context(task, part["report"].localization_mm,
+                                                 realization=part["report"].realization), **part))
     return runs
 
 

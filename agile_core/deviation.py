@@ -248,7 +248,8 @@ def expected_interference_offset_m(offset_m, sigma_m, radial_clearance_m) -> np.
     """``E[max(0, |μ + e| − c)]`` for ``e ~ N(0, σ² I₂)`` and a lateral offset ``μ`` of length ``offset_m`` (n,).
 
     By the rule of :func:`_polar_normal_2d` (the Rice distribution has no closed form for this mean; at
-    μ = 0 it is within 0.2 % of the Rayleigh ``σ √(2π) Φ(−c/σ)`` where the mean is not a far tail).
+    μ = 0 it is within 0.2 % of the Rayleigh ``σ √(2π) Φ(−c/σ)`` for c/σ ≤ 0.33, the shipped cell's, and
+    within 1.4 % up to c/σ = 1.8: ``tests/test_threshold.py::test_reference_robot_under_each_deviation_model``).
     """
     mu = np.atleast_1d(np.asarray(offset_m, dtype=float))
     sigma = np.broadcast_to(np.asarray(sigma_m, dtype=float), mu.shape)
@@ -394,6 +395,24 @@ def physical_realization(
                         "predicted_success": float(short <= fit.success_tolerance_m)})
     sources["hold_force_n"] = force
     return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources)
+
+
+def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0) -> float:
+    """Δx (m) of the cell's reference robot under ``model``: the cell's mean stiffness ``k_ref``, an ISO 9283
+    repeatability equal to the task's diametral clearance ``c``, no joint friction, in this cell.
+
+    ``paper``: ``c`` (eqs. 4-6 with ``k = k_ref``); ``physical``: its hold force over ``k_ref``,
+    ``E[max(0, |e| − c/2)]`` with ``σ = hypot(σ_loc, c / RP_PER_SIGMA)``; ``configuration``: ``c + σ_loc``
+    (its error at the home posture plus the cell's). What ``threshold`` compares robots with by default.
+    """
+    model = canonical_model(model)
+    c = float(clearance_m)
+    if model == "paper":
+        return c
+    if model == "configuration":
+        return c + float(localization_m)
+    sigma = float(np.hypot(localization_m, sigma_from_repeatability_m(c)))
+    return float(expected_interference_offset_m(0.0, sigma, 0.5 * c)[0])
 
 
 def canonical_model(model: str) -> str:

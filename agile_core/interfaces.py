@@ -345,6 +345,9 @@ class EvaluationContext:
     # with common random numbers: what "probability = P(this robot gives the best outcome)" is counted on. None: absent.
     outcome_samples: dict[str, np.ndarray] | None = None
     make_evaluator: Any = None  # (name, **options) -> Evaluator, for evaluators that wrap another
+    # Δx (m) of the cell's reference robot under the deviation model in use (agile_core.deviation.reference_dx_m:
+    # mean stiffness, repeatability = the clearance, no joint friction, this cell's localization). None: absent.
+    reference_dx_m: float | None = None
 
 
 @dataclass

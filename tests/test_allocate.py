@@ -240,8 +240,9 @@ def test_recording_verifies_and_has_the_entities(tmp_path, cli):
 
 
 @pytest.mark.parametrize("evaluator", ["baseline", "threshold"])
-def test_recording_and_plot_with_an_evaluator_that_gives_no_probabilities(tmp_path, cli, evaluator):
-    """baseline and threshold score without P(best): the recording's choice text must not need one."""
+def test_recording_and_plot_with_evaluators_other_than_aif(tmp_path, cli, evaluator):
+    """baseline scores without P(best) and has one row of per-step values, threshold may reject robots: the
+    recording's choice text and the plot must not assume the AIF's probabilities or two planes."""
     rrd, png = tmp_path / "b.rrd", tmp_path / "b.png"
     result = cli("allocate", "peg_in_hole", "--evaluator", evaluator, "--record", str(rrd), "--plot", str(png))
     assert result.exit_code == 0, result.output
@@ -250,7 +251,8 @@ def test_recording_and_plot_with_an_evaluator_that_gives_no_probabilities(tmp_pa
 
     report = allocate("peg_in_hole", evaluator=evaluator)
     text = _choice_text(report)
-    assert text.startswith(report.choice_line()) and "P(best)" not in text and "G=" not in text
+    assert text.startswith(report.choice_line()) and "G=" not in text
+    assert ("P(best)" in text) == any(r.probability is not None for r in report.robots)
 
 
 def test_recording_says_a_near_tie():

@@ -155,3 +155,46 @@ def test_scores_and_steps_equal_the_separate_calls():
         assert [s.model_dump() for s in scores] == [s.model_dump() for s in ev.evaluate(nominal, cands, CTX)]
         for a, b in zip(steps.values, ev.step_scores(nominal, cands, CTX).values):
             np.testing.assert_array_equal(a, b)
+
+
+def test_reference_robot_under_each_deviation_model():
+    """The default limit is a robot of the cell's mean stiffness whose repeatability is the clearance, realized by
+    the Δx model in use; the physical one checked against the Rayleigh closed form (scipy), not our quadrature."""
+    from scipy.stats import norm
+
+    from agile_core.deviation import RP_PER_SIGMA, reference_dx_m
+
+    c, loc = 0.2e-3, 0.3e-3
+    assert reference_dx_m("paper", c, loc) == reference_dx_m("static", c) == pytest.approx(c)
+    assert reference_dx_m("configuration", c, loc) == pytest.approx(c + loc)
+    for loc_m in (0.0, 0.1e-3, 0.3e-3, 1e-3):
+        sigma = np.hypot(loc_m, c / RP_PER_SIGMA)
+        rayleigh = sigma * np.sqrt(2 * np.pi) * norm.cdf(-(c / 2) / sigma)  # E[max(0, R - c/2)], R ~ Rayleigh(σ)
+        # the model's 2-D quadrature: 0.2 % at the shipped cell's c/2σ = 0.33, up to 1.4 % at 0.9-1.8
+        assert reference_dx_m("physical", c, loc_m) == pytest.approx(rayleigh, rel=2e-3 if loc_m >= 0.3e-3 else 1.5e-2)
+    # more localization error: a reference that presses more
+    assert reference_dx_m("physical", c, 0.1e-3) < reference_dx_m("physical", c, 0.3e-3)
+    ctx = EvaluationContext(task="t", clearance_m=c, reference_dx_m=reference_dx_m("physical", c, loc))
+    ev = ThresholdEvaluator(inner=AifEvaluator())
+    assert ev.dx_limit_for(ctx) == pytest.approx(0.2836e-3, rel=1e-3)
+
+
+@pytest.mark.parametrize("task", ["peg_in_hole", "screwing", "connector_insertion"])
+def test_default_threshold_under_the_physical_model_rejects_only_robots_worse_than_the_reference(task):
+    """With the default model the reference robot carries the cell's localization error too, so the paper's
+    robots are not all rejected (they all insert in the physics); the one rejected is somewhere worse in Δx
+    than the reference, and the ones kept nowhere are."""
+    from agile_core.cell import Cell
+
+    run = Cell().run(task, evaluator="threshold")
+    ref = run.context.reference_dx_m
+    assert ref == pytest.approx(0.2836e-3, rel=1e-2)  # every shipped task: 0.2 mm clearance, 0.3 mm localization
+    by = {r.name: r for r in run.report.robots}
+    dx_max = {c.name: float(np.max(c.dx_m)) for c in run.candidates}
+    assert run.report.chosen == "panda"
+    for name, r in by.items():
+        if r.feasible:
+            assert dx_max[name] <= ref, (name, dx_max[name], ref)
+        else:
+            assert dx_max[name] > ref and "reference robot" in r.reasons[-1], (name, r.reasons)
+    assert not by["iiwa"].feasible  # the stiffest, with the highest hold force in the physics on every task

@@ -5,8 +5,10 @@ ranking and scores are the inner evaluator's, but a robot whose value at any
 step (per plane) exceeds the limit is deemed unsuitable — infeasible, with a
 reason naming the step, window and plane. The limit is either a given number
 (``threshold=``, in the inner evaluator's per-step unit: nats of G for
-``aif``) or, by default, a *reference robot* (``dx_limit_m=``, default the
-task's diametral clearance): a twin of each candidate on the same realized
+``aif``) or, by default, a *reference robot* (``dx_limit_m=``; by default the context's
+``reference_dx_m``, a robot of the cell's mean stiffness whose repeatability
+is the task's diametral clearance, realized by the Δx model in use — the
+clearance itself under the paper's model): a twin of each candidate on the same realized
 path with ``Δx = dx_limit_m`` at every point, scored in the same call (same
 grid). A robot is rejected only at a step where its Δx exceeds the limit and
 its value exceeds its twin's at that step, so a robot whose every Δx is below
@@ -98,9 +100,14 @@ class ThresholdEvaluator:
         return self._inner
 
     def dx_limit_for(self, context: EvaluationContext) -> float:
-        """The calibration limit: dx_limit_m, or by default the task's (diametral) clearance."""
+        """The calibration limit: dx_limit_m; by default the context's reference robot (a robot of the cell's
+        mean stiffness whose repeatability is the task's clearance, under the Δx model in use), else the
+        task's (diametral) clearance itself."""
         if self.dx_limit_m is not None:
             return self.dx_limit_m
+        ref = context.reference_dx_m
+        if ref is not None and np.isfinite(ref) and ref > 0:
+            return float(ref)
         c = context.clearance_m
         if not (c is not None and np.isfinite(c) and c > 0):
             raise AgileError(
@@ -108,6 +115,14 @@ class ThresholdEvaluator:
                 f"has no positive clearance to calibrate from (clearance_m={c!r}); pass one of them"
             )
         return float(c)
+
+    def _limit_source(self, context: EvaluationContext) -> str:
+        if self.dx_limit_m is not None:
+            return ""
+        ref = context.reference_dx_m
+        if ref is not None and np.isfinite(ref) and ref > 0:
+            return " (reference robot: repeatability = task clearance, this cell)"
+        return " (task clearance)"
 
     def calibrated_threshold(self, nominal_world: NominalPath, context: EvaluationContext) -> float:
         """A single number for the limit: the given one, or the nominal-path reference robot's worst step.
@@ -138,7 +153,7 @@ class ThresholdEvaluator:
         ref = steps.values[n:]
         steps = StepScores(values=values, policy_step=steps.policy_step, window=steps.window,
                            plane_names=steps.plane_names, quantity=steps.quantity)
-        label = f"dx_limit_m={limit:g}" + ("" if self.dx_limit_m is not None else " (task clearance)")
+        label = f"dx_limit_m={limit:g}" + self._limit_source(context)
         return [None if v is None or r is None else r for v, r in zip(values, ref)], steps, label
 
     def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
