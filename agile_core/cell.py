@@ -121,6 +121,11 @@ def near_ties(scores: Sequence[Score], chosen: str | None) -> list[str]:
     return [s.name for s in sorted(close, key=lambda s: -(s.probability or 0.0))]
 
 
+def chosen_text(chosen: str | None, near_tie: Sequence[str] = ()) -> str:
+    """'panda', 'panda ≈ ur5e' (a near-tie), or 'nobody': the short form summaries print."""
+    return (chosen or "nobody") + "".join(f" ≈ {n}" for n in near_tie)
+
+
 class Cell:
     """The robots of a cell, with their kinematic models built once."""
 

@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "plugins"))
 
-from agile_core.cell import Cell  # noqa: E402
+from agile_core.cell import Cell, chosen_text  # noqa: E402
 from agile_physics.run import RunResult  # noqa: E402
 from agile_physics.simulate import PhysicsOptions, RobotSimulation, simulate_robot  # noqa: E402
 from agile_physics.validate import RANK_METRIC, compare, simulate_cell  # noqa: E402
@@ -95,8 +95,8 @@ def print_table(d: dict) -> None:
               f"{_f(r[RANK_METRIC])} | {_f(r['rank_physics'], 'd')} | {_f(r['win_rate'], '.3f')} | "
               f"{_f(r['peak_contact_force_n'])} | {r['touched_runs']}/{r['runs']} |")
     tau = "-" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
-    ties = "".join(" ≈ " + n for n in d.get("near_tie", []))
-    print(f"\nchosen **{d['chosen']}**{ties}, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
+    chosen = chosen_text("**" + str(d["chosen"]) + "**", d.get("near_tie", []))
+    print(f"\nchosen {chosen}, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
           f"{tau}, TV(probability, win_rate) {_f(d['tv_distance'], '.3f')} over {d['decided_runs']} decided runs; "
           f"verdict **{d['verdict']}** {d['note']}")
     sys.stdout.flush()
@@ -109,7 +109,7 @@ def print_summary(out: list[dict]) -> None:
     for d in out:
         tau = "–" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
         print(f"| {d['task']} | {len(d['robots'])} | {d['localization_mm']:.1f} mm | {d['joint_friction']} | "
-              f"{d['realization']} | {d['chosen']}{''.join(' ≈ ' + n for n in d.get('near_tie', []))} | "
+              f"{d['realization']} | {chosen_text(d['chosen'], d.get('near_tie', []))} | "
               f"{', '.join(d['physics_best_tied'])} | {tau} | "
               f"{_f(d['tv_distance'], '.3f')} | {d['verdict']} |")
 

@@ -218,7 +218,7 @@ def register(app: typer.Typer) -> None:
         workers: Optional[int] = WorkersOpt,
     ) -> None:
         """All shipped tasks × the cell's robots with the shipped policies: tables, recording, plot, summary."""
-        from agile_core.cell import Cell, run_many
+        from agile_core.cell import Cell, chosen_text, run_many
         from agile_core.executor import make_executor
 
         t0 = time.perf_counter()
@@ -231,6 +231,5 @@ def register(app: typer.Typer) -> None:
         for run in runs:
             print_allocation(run.report)
         _write_outputs(runs, out / "demo.rrd", out / "demo.png")
-        summary = ", ".join(f"{r.report.task} → {r.report.chosen or 'nobody'}"
-                            + "".join(f" ≈ {n}" for n in r.report.near_tie) for r in runs)
+        summary = ", ".join(f"{r.report.task} → {chosen_text(r.report.chosen, r.report.near_tie)}" for r in runs)
         typer.echo(f"summary: {summary}  ({time.perf_counter() - t0:.1f} s)")

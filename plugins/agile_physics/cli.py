@@ -118,7 +118,7 @@ def register(app: typer.Typer) -> None:
         json_out: bool = JsonOpt,
     ):
         """Score every robot, simulate it, and test whether the evaluator's ranking predicts the physics."""
-        from agile_core.cell import Cell
+        from agile_core.cell import Cell, chosen_text
         from agile_core.executor import make_executor
         from agile_physics.validate import RANK_METRIC, validate, warm_worker
 
@@ -140,7 +140,7 @@ def register(app: typer.Typer) -> None:
         print_table(f"validate {task}: {evaluator} ({realization}) vs physics ({runs} runs each)", cols, rows)
         tau = "-" if v.kendall_tau is None else f"{v.kendall_tau:+.2f}"
         tv = "-" if v.tv_distance is None else f"{v.tv_distance:.3f}"
-        ties = "".join(f" ≈ {n}" for n in v.near_tie)
-        typer.echo(f"chosen: {v.chosen}{ties}  physics best: {', '.join(v.physics_best_tied) or '-'}  "
+        typer.echo(f"chosen: {chosen_text(v.chosen, v.near_tie)}  "
+                   f"physics best: {', '.join(v.physics_best_tied) or '-'}  "
                    f"Kendall tau-b: {tau}  TV(probability, win_rate): {tv}  verdict: {v.verdict}"
                    + (f" ({v.note})" if v.note else ""))

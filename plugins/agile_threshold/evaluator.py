@@ -103,26 +103,22 @@ class ThresholdEvaluator:
         """The calibration limit: dx_limit_m; by default the context's reference robot (a robot of the cell's
         mean stiffness whose repeatability is the task's clearance, under the Δx model in use), else the
         task's (diametral) clearance itself."""
+        return self._limit(context)[0]
+
+    def _limit(self, context: EvaluationContext) -> tuple[float, str]:
+        """(:meth:`dx_limit_for`, where it came from, as the reasons print it)."""
         if self.dx_limit_m is not None:
-            return self.dx_limit_m
+            return self.dx_limit_m, ""
         ref = context.reference_dx_m
         if ref is not None and np.isfinite(ref) and ref > 0:
-            return float(ref)
+            return float(ref), " (reference robot: repeatability = task clearance, this cell)"
         c = context.clearance_m
         if not (c is not None and np.isfinite(c) and c > 0):
             raise AgileError(
                 f"evaluator 'threshold': no threshold= or dx_limit_m= given, and task '{context.task}' "
                 f"has no positive clearance to calibrate from (clearance_m={c!r}); pass one of them"
             )
-        return float(c)
-
-    def _limit_source(self, context: EvaluationContext) -> str:
-        if self.dx_limit_m is not None:
-            return ""
-        ref = context.reference_dx_m
-        if ref is not None and np.isfinite(ref) and ref > 0:
-            return " (reference robot: repeatability = task clearance, this cell)"
-        return " (task clearance)"
+        return float(c), " (task clearance)"
 
     def calibrated_threshold(self, nominal_world: NominalPath, context: EvaluationContext) -> float:
         """A single number for the limit: the given one, or the nominal-path reference robot's worst step.
@@ -143,7 +139,7 @@ class ThresholdEvaluator:
         if self.threshold is not None:
             steps = inner.step_scores(nominal_world, candidates, context)
             return [None if v is None else np.full_like(v, self.threshold) for v in steps.values], steps, "given"
-        limit = self.dx_limit_for(context)
+        limit, source = self._limit(context)
         twins = [Candidate(spec=reference_candidate(1, limit).spec.model_copy(update={"name": f"{c.name}~reference"}),
                            path=c.path, dx_m=np.full(len(np.asarray(c.dx_m)), limit), feasible=c.feasible)
                  for c in candidates]
@@ -153,7 +149,7 @@ class ThresholdEvaluator:
         ref = steps.values[n:]
         steps = StepScores(values=values, policy_step=steps.policy_step, window=steps.window,
                            plane_names=steps.plane_names, quantity=steps.quantity)
-        label = f"dx_limit_m={limit:g}" + self._limit_source(context)
+        label = f"dx_limit_m={limit:g}{source}"
         return [None if v is None or r is None else r for v, r in zip(values, ref)], steps, label
 
     def step_scores(self, nominal_world: NominalPath, candidates: Sequence[Candidate],
@@ -175,6 +171,7 @@ class ThresholdEvaluator:
         limits, steps, source = self._limits(nominal_world, candidates, context)
         out: list[Score] = []
         cands_dx = [c.dx_m for c in candidates]
+        dx_limit = None if self.threshold is not None else self.dx_limit_for(context)
         for sc, vals, lim in zip(scores, steps.values, limits):
             extra = {"threshold_source": source, "quantity": steps.quantity}
             if lim is not None:
@@ -189,7 +186,7 @@ class ThresholdEvaluator:
                 # G alone is not monotone where a nominal point sits on a cell edge (a sharper belief has less
                 # entropy for the same miss), so this guard makes "never rejects a robot nowhere worse" exact.
                 dx = np.asarray(cands_dx[len(out)], dtype=float)
-                worse = np.maximum(dx[steps.policy_step], dx[steps.policy_step + 1]) > self.dx_limit_for(context)
+                worse = np.maximum(dx[steps.policy_step], dx[steps.policy_step + 1]) > dx_limit
                 over &= worse[None, :]
             extra["max_step_value"] = float(vals.max())
             extra["steps_over"] = int(over.any(axis=0).sum())
