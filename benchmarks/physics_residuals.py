@@ -1,0 +1,133 @@
+"""Per run, the deviation model's hold force for that run's own errors against the physics' (docs/physics.md §6).
+
+``physics_validation.py`` compares medians; this compares runs. Every physics run records the part's
+localization error and the robot's offset it drew (common random numbers), so the ``physical`` model can be
+evaluated on exactly those errors: lateral error ``e`` across the fit's axis plus the robot's friction trail
+behind the path's last motion, ``F = √((k · max(0, |e| − c_r))² + F_ax²)`` with the model's stall force
+``F_ax``, a predicted jam marked. Per robot it prints the medians, the ratio of the mean measured to the mean predicted force and the
+per-run Pearson r;
+per arm family the median ratio (a family the model under-predicts everywhere shows a ratio above the
+others); and per task Kendall's τ-b of the per-run-median prediction against the physics ranking (success
+first, then median hold force) next to the τ-b of G that ``physics_validation.py`` reports.
+
+The runs come from ``physics_validation.py``'s cache (``--cache``): run that first with the same ``--runs``
+and ``--seed``; a robot without cached runs is simulated here (and cached).
+
+    .venv/bin/python benchmarks/physics_residuals.py [--tasks peg_in_hole] [--runs 8] [--seed 0] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import kendalltau, rankdata
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path.insert(0, str(ROOT / "plugins"))
+
+from physics_validation import VARIANTS, CachedSimulator  # noqa: E402
+
+from agile_core.cell import Cell, task_fit  # noqa: E402
+from agile_core.deviation import motion_directions, realize_details  # noqa: E402
+from agile_physics.simulate import PhysicsOptions  # noqa: E402
+from agile_physics.validate import simulate_cell  # noqa: E402
+
+
+def predicted_hold_n(real, run, axis_world: np.ndarray, R_world_part: np.ndarray, trail_dir: np.ndarray) -> float:
+    """The physical model's hold force (N) for one physics run's own errors (inf: predicted jam)."""
+    src = real.sources
+    if src.get("predicted_success", 1.0) < 0.5:
+        return float("inf")
+    # The command is planned for the measured part; the true part sits at +d in the measured frame.
+    e = -R_world_part @ (np.asarray(run.localization_mm) * 1e-3) + np.asarray(run.robot_offset_mm) * 1e-3
+    e = e - (e @ axis_world) * axis_world + src["trail_mm"][-1] * 1e-3 * trail_dir
+    lateral = float(real.stiffness_n_per_m[-1]) * max(0.0, float(np.linalg.norm(e)) - src["radial_clearance_mm"] * 1e-3)
+    return float(np.hypot(lateral, src.get("axial_force_n", np.zeros(1))[-1]))
+
+
+def family(model: str) -> str:
+    return model.split(":")[-1]
+
+
+def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
+    cell = Cell(robots_dir=[args.robots_dir])
+    run = cell.run(task_name)
+    nominal = run.task.nominal_path()
+    fit = task_fit(run.task, nominal, run.task.clearance_m, run.T_world_part)
+    if fit is None or fit.axis_world is None:
+        raise SystemExit(f"task '{task_name}': its nominal path is not in the part frame; no fit to compare in")
+    real = realize_details([r.spec for r in run.robots], run.paths, run.models, "physical",
+                           localization_m=cell.localization_mm * 1e-3, clearance_m=run.task.clearance_m, fit=fit)
+    sims = simulate_cell(run, runs=args.runs, seed=args.seed, options=PhysicsOptions(), nominal=nominal, simulate=sim)
+    axis = np.asarray(fit.axis_world, dtype=float)
+    rows = []
+    for robot, path, r, s, score in zip(run.robots, run.paths, real, sims, run.scores):
+        ok = s.ok_runs()
+        if not ok or path is None:
+            continue
+        move = motion_directions(path.T_world_object[:, :3, 3], axis)[-1]
+        across = move - (move @ axis) * axis
+        trail_dir = -across / np.linalg.norm(across) if np.linalg.norm(across) > 1e-9 else np.zeros(3)  # lags behind
+        pred = np.array([predicted_hold_n(r, x, axis, run.T_world_part[:3, :3], trail_dir) for x in ok])
+        meas = np.array([x.hold_contact_force_n for x in ok])
+        finite = np.isfinite(pred)
+        corr = (float(np.corrcoef(pred, meas)[0, 1]) if finite.all() and np.std(pred) > 0 and np.std(meas) > 0
+                else None)
+        rows.append({"robot": robot.spec.name, "family": family(robot.spec.model),
+                     "stiffness_n_per_m": robot.spec.stiffness_n_per_m, "G": score.score,
+                     "success_rate": float(np.mean([x.success for x in ok])),
+                     "predicted_success": bool(finite.all()),
+                     "hold_n": float(np.median(meas)), "predicted_hold_n": float(np.median(pred)),
+                     "ratio": float(meas.mean() / pred.mean()) if finite.all() and pred.mean() > 0 else None, "per_run_r": corr})
+    phys = rankdata([(1.0 - x["success_rate"]) * 1e6 + x["hold_n"] for x in rows])  # success first, then hold force
+    # A predicted jam ranks behind every predicted insertion (the physics: success first).
+    pred_key = [x["predicted_hold_n"] if x["predicted_success"] else 1e6 for x in rows]
+    fam = {}
+    for x in rows:
+        if x["ratio"] is not None:
+            fam.setdefault(x["family"], []).append(x["ratio"])
+    return {"task": task_name, "rows": rows, "policy_sha256": nominal.policy_sha256[:12],
+            "tau_predicted_hold": float(kendalltau(pred_key, phys).statistic),
+            "tau_G": float(kendalltau([x["G"] for x in rows], phys).statistic),
+            "family_ratio": {k: float(np.median(v)) for k, v in sorted(fam.items())}}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", default="peg_in_hole,screwing,connector_insertion")
+    ap.add_argument("--runs", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--robots-dir", type=Path, default=VARIANTS)
+    ap.add_argument("--cache", type=Path, default=ROOT / "out" / "physics_cache")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    sim = CachedSimulator(args.cache)
+    out = []
+    for task_name in args.tasks.split(","):
+        d = task_residuals(task_name, args, sim)
+        out.append(d)
+        print(f"\n#### {task_name} — policy {d['policy_sha256']}, {args.runs} runs, seed {args.seed}\n")
+        print("| robot | k N/m | success | hold N | predicted N | ratio | per-run r |")
+        print("|---|---|---|---|---|---|---|")
+        for x in d["rows"]:
+            pred = f"{x['predicted_hold_n']:.3f}" if x["predicted_success"] else "jam"
+            ratio = "-" if x["ratio"] is None else f"{x['ratio']:.2f}"
+            r = "-" if x["per_run_r"] is None else f"{x['per_run_r']:+.2f}"
+            print(f"| {x['robot']} | {x['stiffness_n_per_m']:g} | {x['success_rate']:.2f} | {x['hold_n']:.3f} | "
+                  f"{pred} | {ratio} | {r} |")
+        fams = ", ".join(f"{k} {v:.2f}" for k, v in d["family_ratio"].items())
+        print(f"\nmeasured/predicted by family (median over its robots): {fams}; τ-b of the per-run-median prediction "
+              f"{d['tau_predicted_hold']:+.2f} (of G {d['tau_G']:+.2f})")
+    print(f"\n{sim.misses} robots simulated, {sim.hits} from the cache", file=sys.stderr)
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,12 @@
+# Physics-validation variant (added 2026-12-17, round 3: predictions in docs/physics_prereg/2026-12-17-round3.md before its first run): Kinova Jaco at 1000 N/m
+name: jaco
+model: robosuite:Jaco
+stiffness_n_per_m: 1000
+repeatability_mm: 0.15
+base:
+  pos_m: [0.6, 0.0, 0.0]
+  rpy_deg: [0, 0, 180]
+tool:
+  pos_m: [0.0, 0.0, 0.1]
+  rpy_deg: [0, 0, 0]
+description: Kinova Jaco at 1000 N/m
