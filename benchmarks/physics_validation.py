@@ -95,6 +95,8 @@ def print_table(d: dict) -> None:
               f"{_f(r[RANK_METRIC])} | {_f(r['rank_physics'], 'd')} | {_f(r['win_rate'], '.3f')} | "
               f"{_f(r['peak_contact_force_n'])} | {r['touched_runs']}/{r['runs']} |")
     tau = "-" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
+    if d.get("kendall_tau_interval"):
+        tau += " (95 % over the runs {:+.2f} to {:+.2f})".format(*d["kendall_tau_interval"])
     chosen = chosen_text("**" + str(d["chosen"]) + "**", d.get("near_tie", []))
     print(f"\nchosen {chosen}, physics best **{', '.join(d['physics_best_tied']) or '-'}**, Kendall τ-b "
           f"{tau}, TV(probability, win_rate) {_f(d['tv_distance'], '.3f')} over {d['decided_runs']} decided runs; "
@@ -103,11 +105,13 @@ def print_table(d: dict) -> None:
 
 
 def print_summary(out: list[dict]) -> None:
-    print("\n| task | robots | localization σ | joint friction | model | chosen (EFE) | physics best | τ-b | "
+    print("\n| task | robots | localization σ | joint friction | model | chosen (EFE) | physics best | τ-b [95 % over runs] | "
           "TV(p, win_rate) | verdict |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for d in out:
         tau = "–" if d["kendall_tau"] is None else f"{d['kendall_tau']:+.2f}"
+        if d.get("kendall_tau_interval"):
+            tau += " [{:+.2f}, {:+.2f}]".format(*d["kendall_tau_interval"])
         print(f"| {d['task']} | {len(d['robots'])} | {d['localization_mm']:.1f} mm | {d['joint_friction']} | "
               f"{d['realization']} | {chosen_text(d['chosen'], d.get('near_tie', []))} | "
               f"{', '.join(d['physics_best_tied'])} | {tau} | "

@@ -241,3 +241,41 @@ def test_a_declared_near_tie_is_still_a_disagreement_but_says_so():
     scores[1] = Score(name="b", feasible=True, score=2.0, probability=0.1)
     v = compare("t", "aif", scores, sims)
     assert v.verdict == "disagrees" and v.near_tie == [] and v.note == ""
+
+
+def _robot(name, holds, successes=None):
+    successes = successes or [True] * len(holds)
+    return RobotSimulation("t", name, 1500, 0.1, True, [], [_run(i, s, h) for i, (h, s) in
+                                                            enumerate(zip(holds, successes))])
+
+
+def test_tau_interval_is_a_point_when_every_run_orders_the_robots_alike():
+    from agile_physics.validate import tau_interval
+
+    # every run: a < b < c, so every resample ranks them so
+    sims = [_robot("a", [0.1, 0.2, 0.15, 0.12]), _robot("b", [0.4, 0.5, 0.45, 0.42]), _robot("c", [0.9, 1.0, 0.95, 0.9])]
+    assert tau_interval([1.0, 2.0, 3.0], sims) == [1.0, 1.0]
+    assert tau_interval([3.0, 2.0, 1.0], sims) == [-1.0, -1.0]
+
+
+def test_tau_interval_spans_both_signs_when_the_runs_split_the_robots():
+    from agile_physics.validate import tau_interval
+
+    # a is better in half the runs and b in the others: resamples rank them either way
+    sims = [_robot("a", [0.2, 0.8, 0.2, 0.8, 0.2, 0.8]), _robot("b", [0.8, 0.2, 0.8, 0.2, 0.8, 0.2])]
+    lo, hi = tau_interval([1.0, 2.0], sims)
+    assert lo == -1.0 and hi == 1.0
+    assert tau_interval([1.0, 2.0], sims) == [lo, hi]  # deterministic
+    # failures count first, as in the ranking: b presses less but fails 4 of 6 runs, so all but 0.14 % of
+    # resamples (those without a failed run) rank a first
+    sims = [_robot("a", [0.5] * 6), _robot("b", [0.1] * 6, [True, False, False, False, True, False])]
+    assert tau_interval([1.0, 2.0], sims) == [1.0, 1.0]
+    assert tau_interval([2.0, 1.0], sims) == [-1.0, -1.0]
+
+
+def test_tau_interval_leaves_out_robots_without_scores_or_runs():
+    from agile_physics.validate import tau_interval
+
+    sims = [_robot("a", [0.1, 0.2]), _robot("b", [0.5, 0.6]), RobotSimulation("t", "c", 1500, 0.1, False, ["x"], [])]
+    assert tau_interval([1.0, 2.0, None], sims) == [1.0, 1.0]
+    assert tau_interval([1.0, None, None], sims) is None

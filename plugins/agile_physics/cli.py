@@ -139,6 +139,8 @@ def register(app: typer.Typer) -> None:
                  f"{r['touched_runs']}/{r['runs']}"] for r in d["robots"]]
         print_table(f"validate {task}: {evaluator} ({realization}) vs physics ({runs} runs each)", cols, rows)
         tau = "-" if v.kendall_tau is None else f"{v.kendall_tau:+.2f}"
+        if v.kendall_tau_interval is not None:
+            tau += " (95 % over the runs: {:+.2f} to {:+.2f})".format(*v.kendall_tau_interval)
         tv = "-" if v.tv_distance is None else f"{v.tv_distance:.3f}"
         typer.echo(f"chosen: {chosen_text(v.chosen, v.near_tie)}  "
                    f"physics best: {', '.join(v.physics_best_tied) or '-'}  "

@@ -22,6 +22,13 @@ robot succeeded has no winner and is left out. ``win_rate`` of a robot is its
 share of the wins, so the win rates of the feasible robots sum to 1 (when any
 run has a winner). ``tv_distance`` = ½ Σ |probability − win_rate|.
 
+**How sure the runs are of τ** (``kendall_tau_interval``): the physics ranking rests on a few runs per
+robot, so τ-b is also given with a percentile bootstrap over the runs (:func:`tau_interval`): run indices
+are resampled with replacement, the same indices for every robot (common random numbers), the success
+rates, medians and ranks recomputed, τ-b taken against the same scores. A wide interval says the runs, not
+the evaluator, limit what the comparison can show (docs/physics.md §5: the 8-run sweep's τ moves by up to
+0.5 between seeds 0 and 1).
+
 A validation in which no robot touched the part in any run, or in which the
 physics does not rank the robots apart (every robot tied), has nothing to
 predict: it is *inconclusive* and never counts as agreement. When several
@@ -42,6 +49,9 @@ from agile_physics.simulate import PhysicsOptions, RobotSimulation, simulate_rob
 RANK_METRIC = "hold_contact_force_n"
 RANKING = "success_rate (higher better), then median hold_contact_force_n (lower better)"
 TIE_N = 1e-3  # physics figures closer than this (N) do not rank robots apart
+TAU_BOOTSTRAP = 1000  # resamples of the runs for kendall_tau_interval
+TAU_LEVEL = 0.95
+BOOTSTRAP_SEED = 20261217
 ALSO_REPORTED = ("peak_contact_force_n", "mean_contact_force_n", "rms_deviation_mm", RANK_METRIC)
 
 
@@ -111,6 +121,43 @@ def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[f
     return [float(w / decided) if f else None for w, f in zip(wins, feasible)], decided
 
 
+def tau_interval(scores: list, sims: list[RobotSimulation], n_boot: int = TAU_BOOTSTRAP,
+                 level: float = TAU_LEVEL, seed: int = BOOTSTRAP_SEED) -> list[float] | None:
+    """Percentile bootstrap interval ``[lo, hi]`` of τ-b over the runs (module docstring); None without two
+    scored robots with runs. ``scores`` (R,) the evaluator's score per simulation, None where not compared.
+    Deterministic (fixed seed)."""
+    use = [i for i, (g, s) in enumerate(zip(scores, sims))
+           if g is not None and np.isfinite(g) and s.ok_runs()]
+    n_runs = max((len(sims[i].runs) for i in use), default=0)
+    if len(use) < 2 or n_runs == 0:
+        return None
+    ok = np.full((len(use), n_runs), False)  # (R, n) the run is stable
+    success = np.zeros((len(use), n_runs))
+    hold = np.full((len(use), n_runs), np.nan)
+    for a, i in enumerate(use):
+        for j, r in enumerate(sims[i].runs):
+            if r.status == "ok":
+                ok[a, j], success[a, j] = True, float(r.success)
+                hold[a, j] = r.hold_contact_force_n if np.isfinite(r.hold_contact_force_n) else np.nan
+    g = [float(scores[i]) for i in use]
+    idx = np.random.default_rng(seed).integers(0, n_runs, size=(n_boot, n_runs))  # (B, n), shared by all robots
+    taus = []
+    with np.errstate(invalid="ignore"):
+        for b in idx:
+            n_ok = ok[:, b].sum(axis=1)
+            rate = np.where(n_ok > 0, (success[:, b] * ok[:, b]).sum(axis=1) / np.maximum(n_ok, 1), np.nan)
+            med = np.array([np.median(h[np.isfinite(h)]) if np.isfinite(h).any() else np.nan for h in hold[:, b]])
+            rows = [{"success_rate": None if not np.isfinite(r) else float(r), RANK_METRIC: float(m)}
+                    for r, m in zip(rate, med)]
+            t = _tau(g, physics_ranks(rows))
+            if t is not None:
+                taus.append(t)
+    if not taus:
+        return None
+    lo, hi = np.percentile(taus, [50 * (1 - level), 50 * (1 + level)])
+    return [float(lo), float(hi)]
+
+
 def tv_distance(p: list, q: list) -> float | None:
     """½ Σ |p − q| over the entries where both are known (None if any feasible entry is missing)."""
     pairs = [(a, b) for a, b in zip(p, q) if a is not None or b is not None]
@@ -129,6 +176,7 @@ class Validation:
     physics_best_tied: list = field(default_factory=list)  # every robot tied with the best by RANKING
     near_tie: list = field(default_factory=list)  # robots the evaluator declared a near-tie with its choice
     kendall_tau: float | None = None
+    kendall_tau_interval: list | None = None  # [lo, hi] 95 % bootstrap over the runs (tau_interval)
     kendall_tau_by: dict = field(default_factory=dict)
     decided_runs: int = 0
     tv_distance: float | None = None
@@ -147,6 +195,7 @@ class Validation:
             "physics_best_tied": self.physics_best_tied,
             "near_tie": self.near_tie,
             "kendall_tau": self.kendall_tau,
+            "kendall_tau_interval": self.kendall_tau_interval,
             "kendall_tau_by": self.kendall_tau_by,
             "decided_runs": self.decided_runs,
             "tv_distance": self.tv_distance,
@@ -195,6 +244,7 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
         v.physics_best_tied = [r["robot"] for r, p in zip(rows, phys) if p == 1.0]
         v.physics_best = v.physics_best_tied[0]
     v.kendall_tau = _tau(score_vals, phys)
+    v.kendall_tau_interval = tau_interval(score_vals, sims) if v.kendall_tau is not None else None
     v.kendall_tau_by = {m: _tau(score_vals, [r[m] if r["feasible"] else None for r in rows]) for m in ALSO_REPORTED}
     touched = sum((r["touched_runs"] or 0) for r in feas)
     if not feas:
