@@ -26,8 +26,8 @@ run has a winner). ``tv_distance`` = ½ Σ |probability − win_rate|.
 robot, so τ-b is also given with a percentile bootstrap over the runs (:func:`tau_interval`): run indices
 are resampled with replacement, the same indices for every robot (common random numbers), the success
 rates, medians and ranks recomputed, τ-b taken against the same scores. A wide interval says the runs, not
-the evaluator, limit what the comparison can show (docs/physics.md §5: the 8-run sweep's τ moves by up to
-0.5 between seeds 0 and 1).
+the evaluator, limit what the comparison can show (docs/physics.md §6: over 30 robots the 8-run τ moved by
+up to 0.43 between seeds 0 and 1).
 
 A validation in which no robot touched the part in any run, or in which the
 physics does not rank the robots apart (every robot tied), has nothing to
@@ -122,7 +122,7 @@ def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[f
 
 
 def tau_interval(scores: list, sims: list[RobotSimulation], n_boot: int = TAU_BOOTSTRAP,
-                 level: float = TAU_LEVEL, seed: int = BOOTSTRAP_SEED) -> list[float] | None:
+                 level: float = TAU_LEVEL, bootstrap_seed: int = BOOTSTRAP_SEED) -> list[float] | None:
     """Percentile bootstrap interval ``[lo, hi]`` of τ-b over the runs (module docstring); None without two
     scored robots with runs. ``scores`` (R,) the evaluator's score per simulation, None where not compared.
     Deterministic (fixed seed)."""
@@ -140,7 +140,7 @@ def tau_interval(scores: list, sims: list[RobotSimulation], n_boot: int = TAU_BO
                 ok[a, j], success[a, j] = True, float(r.success)
                 hold[a, j] = r.hold_contact_force_n if np.isfinite(r.hold_contact_force_n) else np.nan
     g = [float(scores[i]) for i in use]
-    idx = np.random.default_rng(seed).integers(0, n_runs, size=(n_boot, n_runs))  # (B, n), shared by all robots
+    idx = np.random.default_rng(bootstrap_seed).integers(0, n_runs, size=(n_boot, n_runs))  # (B, n), shared by all robots
     taus = []
     with np.errstate(invalid="ignore"):
         for b in idx:
