@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import kendalltau, rankdata
+from scipy.stats import kendalltau
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -36,7 +36,7 @@ from physics_validation import VARIANTS, CachedSimulator  # noqa: E402
 from agile_core.cell import Cell, task_fit  # noqa: E402
 from agile_core.deviation import motion_directions, realize_details  # noqa: E402
 from agile_physics.simulate import PhysicsOptions  # noqa: E402
-from agile_physics.validate import simulate_cell  # noqa: E402
+from agile_physics.validate import RANK_METRIC, physics_ranks, simulate_cell  # noqa: E402
 
 
 def predicted_hold_n(real, run, axis_world: np.ndarray, R_world_part: np.ndarray, trail_dir: np.ndarray) -> float:
@@ -84,8 +84,9 @@ def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
                      "success_rate": float(np.mean([x.success for x in ok])),
                      "predicted_success": bool(finite.all()),
                      "hold_n": float(np.median(meas)), "predicted_hold_n": float(np.median(pred)),
-                     "ratio": float(meas.mean() / pred.mean()) if finite.all() and pred.mean() > 0 else None, "per_run_r": corr})
-    phys = rankdata([(1.0 - x["success_rate"]) * 1e6 + x["hold_n"] for x in rows])  # success first, then hold force
+                     "ratio": float(meas.mean() / pred.mean()) if finite.all() and pred.mean() > 0 else None,
+                     "per_run_r": corr})
+    phys = physics_ranks([{"success_rate": x["success_rate"], RANK_METRIC: x["hold_n"]} for x in rows])
     # A predicted jam ranks behind every predicted insertion (the physics: success first).
     pred_key = [x["predicted_hold_n"] if x["predicted_success"] else 1e6 for x in rows]
     fam = {}
