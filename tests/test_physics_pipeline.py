@@ -253,7 +253,8 @@ def test_tau_interval_is_a_point_when_every_run_orders_the_robots_alike():
     from agile_physics.validate import tau_interval
 
     # every run: a < b < c, so every resample ranks them so
-    sims = [_robot("a", [0.1, 0.2, 0.15, 0.12]), _robot("b", [0.4, 0.5, 0.45, 0.42]), _robot("c", [0.9, 1.0, 0.95, 0.9])]
+    sims = [_robot("a", [0.1, 0.2, 0.15, 0.12, 0.1]), _robot("b", [0.4, 0.5, 0.45, 0.42, 0.4]),
+            _robot("c", [0.9, 1.0, 0.95, 0.9, 0.9])]
     assert tau_interval([1.0, 2.0, 3.0], sims) == [1.0, 1.0]
     assert tau_interval([3.0, 2.0, 1.0], sims) == [-1.0, -1.0]
 
@@ -276,6 +277,9 @@ def test_tau_interval_spans_both_signs_when_the_runs_split_the_robots():
 def test_tau_interval_leaves_out_robots_without_scores_or_runs():
     from agile_physics.validate import tau_interval
 
-    sims = [_robot("a", [0.1, 0.2]), _robot("b", [0.5, 0.6]), RobotSimulation("t", "c", 1500, 0.1, False, ["x"], [])]
+    sims = [_robot("a", [0.1, 0.2, 0.1, 0.2, 0.1]), _robot("b", [0.5, 0.6, 0.5, 0.6, 0.5]),
+            RobotSimulation("t", "c", 1500, 0.1, False, ["x"], [])]
     assert tau_interval([1.0, 2.0, None], sims) == [1.0, 1.0]
     assert tau_interval([1.0, None, None], sims) is None
+    # too few runs to resample: no interval rather than a degenerate one
+    assert tau_interval([1.0, 2.0], [_robot("a", [0.1, 0.2]), _robot("b", [0.5, 0.6])]) is None

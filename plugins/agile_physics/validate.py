@@ -25,7 +25,8 @@ run has a winner). ``tv_distance`` = ½ Σ |probability − win_rate|.
 **How sure the runs are of τ** (``kendall_tau_interval``): the physics ranking rests on a few runs per
 robot, so τ-b is also given with a percentile bootstrap over the runs (:func:`tau_interval`): run indices
 are resampled with replacement, the same indices for every robot (common random numbers), the success
-rates, medians and ranks recomputed, τ-b taken against the same scores. A wide interval says the runs, not
+rates, medians and ranks recomputed, τ-b taken against the same scores (from 5 runs on; fewer give none). A
+wide interval says the runs, not
 the evaluator, limit what the comparison can show (docs/physics.md §6: over 30 robots the 8-run τ moved by
 up to 0.43 between seeds 0 and 1).
 
@@ -51,6 +52,7 @@ RANKING = "success_rate (higher better), then median hold_contact_force_n (lower
 TIE_N = 1e-3  # physics figures closer than this (N) do not rank robots apart
 TAU_BOOTSTRAP = 1000  # resamples of the runs for kendall_tau_interval
 TAU_LEVEL = 0.95
+MIN_BOOTSTRAP_RUNS = 5  # fewer runs have too few distinct resamples (2 runs: 3) for an interval to mean anything
 BOOTSTRAP_SEED = 20261217
 ALSO_REPORTED = ("peak_contact_force_n", "mean_contact_force_n", "rms_deviation_mm", RANK_METRIC)
 
@@ -124,12 +126,12 @@ def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[f
 def tau_interval(scores: list, sims: list[RobotSimulation], n_boot: int = TAU_BOOTSTRAP,
                  level: float = TAU_LEVEL, bootstrap_seed: int = BOOTSTRAP_SEED) -> list[float] | None:
     """Percentile bootstrap interval ``[lo, hi]`` of τ-b over the runs (module docstring); None without two
-    scored robots with runs. ``scores`` (R,) the evaluator's score per simulation, None where not compared.
-    Deterministic (fixed seed)."""
+    scored robots with at least :data:`MIN_BOOTSTRAP_RUNS` runs. ``scores`` (R,) the evaluator's score per
+    simulation, None where not compared. Deterministic (fixed seed)."""
     use = [i for i, (g, s) in enumerate(zip(scores, sims))
            if g is not None and np.isfinite(g) and s.ok_runs()]
     n_runs = max((len(sims[i].runs) for i in use), default=0)
-    if len(use) < 2 or n_runs == 0:
+    if len(use) < 2 or n_runs < MIN_BOOTSTRAP_RUNS:
         return None
     ok = np.full((len(use), n_runs), False)  # (R, n) the run is stable
     success = np.zeros((len(use), n_runs))
