@@ -25,10 +25,9 @@ run has a winner). ``tv_distance`` = ½ Σ |probability − win_rate|.
 **How sure the runs are of τ** (``kendall_tau_interval``): the physics ranking rests on a few runs per
 robot, so τ-b is also given with a percentile bootstrap over the runs (:func:`tau_interval`): run indices
 are resampled with replacement, the same indices for every robot (common random numbers), the success
-rates, medians and ranks recomputed, τ-b taken against the same scores (from 5 runs on; fewer give none). A
-wide interval says the runs, not
-the evaluator, limit what the comparison can show (docs/physics.md §6: over 30 robots the 8-run τ moved by
-up to 0.43 between seeds 0 and 1).
+rates, medians and ranks recomputed, τ-b taken against the same scores (from 5 runs on; fewer give none).
+A wide interval says the runs, not the evaluator, limit what the comparison can show (docs/physics.md §6:
+over 30 robots the 8-run τ moved by up to 0.43 between seeds 0 and 1).
 
 A validation in which no robot touched the part in any run, or in which the
 physics does not rank the robots apart (every robot tied), has nothing to
