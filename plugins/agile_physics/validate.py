@@ -27,7 +27,7 @@ robot, so τ-b is also given with a percentile bootstrap over the runs (:func:`t
 are resampled with replacement, the same indices for every robot (common random numbers), the success
 rates, medians and ranks recomputed, τ-b taken against the same scores (from 5 runs on; fewer give none).
 A wide interval says the runs, not the evaluator, limit what the comparison can show (docs/physics.md §6:
-over 30 robots the 8-run τ moved by up to 0.43 between seeds 0 and 1).
+over 30 robots the 8-run τ moved by up to 0.53 across seeds 0, 1 and 2).
 
 A validation in which no robot touched the part in any run, or in which the
 physics does not rank the robots apart (every robot tied), has nothing to
