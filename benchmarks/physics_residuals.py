@@ -4,10 +4,9 @@
 localization error and the robot's offset it drew (common random numbers), so the ``physical`` model can be
 evaluated on exactly those errors: lateral error ``e`` across the fit's axis plus the robot's friction trail
 behind the path's last motion, ``F = √((k · max(0, |e| − c_r))² + F_ax²)`` with the model's stall force
-``F_ax``, a predicted jam marked. Per robot it prints the medians, the ratio of the mean measured to the mean predicted force and the
-per-run Pearson r;
-per arm family the median ratio (a family the model under-predicts everywhere shows a ratio above the
-others); and per task Kendall's τ-b of the per-run-median prediction against the physics ranking (success
+``F_ax``, a predicted jam marked. Per robot it prints the medians, the ratio of the mean measured to the
+mean predicted force and the per-run Pearson r; per arm family the median ratio (a family the model
+under-predicts everywhere shows a ratio above the others); and per task Kendall's τ-b of the per-run-median prediction against the physics ranking (success
 first, then median hold force) next to the τ-b of G that ``physics_validation.py`` reports.
 
 The runs come from ``physics_validation.py``'s cache (``--cache``): run that first with the same ``--runs``

@@ -37,6 +37,7 @@ robots tie for the physics' best, the evaluator agrees if it chose one of them.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -132,22 +133,22 @@ def tau_interval(scores: list, sims: list[RobotSimulation], n_boot: int = TAU_BO
     n_runs = max((len(sims[i].runs) for i in use), default=0)
     if len(use) < 2 or n_runs < MIN_BOOTSTRAP_RUNS:
         return None
-    ok = np.full((len(use), n_runs), False)  # (R, n) the run is stable
-    success = np.zeros((len(use), n_runs))
+    # (R, n) per stable run its success and hold force; NaN where the run is unstable (or the force unknown),
+    # so the NaN-aware mean and median below are RobotSimulation.summary()'s figures over the stable runs.
+    success = np.full((len(use), n_runs), np.nan)
     hold = np.full((len(use), n_runs), np.nan)
     for a, i in enumerate(use):
         for j, r in enumerate(sims[i].runs):
             if r.status == "ok":
-                ok[a, j], success[a, j] = True, float(r.success)
+                success[a, j] = float(r.success)
                 hold[a, j] = r.hold_contact_force_n if np.isfinite(r.hold_contact_force_n) else np.nan
     g = [float(scores[i]) for i in use]
     idx = np.random.default_rng(bootstrap_seed).integers(0, n_runs, size=(n_boot, n_runs))  # (B, n), shared by all robots
     taus = []
-    with np.errstate(invalid="ignore"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a resample with no stable run of a robot: NaN, unranked
         for b in idx:
-            n_ok = ok[:, b].sum(axis=1)
-            rate = np.where(n_ok > 0, (success[:, b] * ok[:, b]).sum(axis=1) / np.maximum(n_ok, 1), np.nan)
-            med = np.array([np.median(h[np.isfinite(h)]) if np.isfinite(h).any() else np.nan for h in hold[:, b]])
+            rate, med = np.nanmean(success[:, b], axis=1), np.nanmedian(hold[:, b], axis=1)
             rows = [{"success_rate": None if not np.isfinite(r) else float(r), RANK_METRIC: float(m)}
                     for r, m in zip(rate, med)]
             t = _tau(g, physics_ranks(rows))
