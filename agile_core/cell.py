@@ -89,7 +89,16 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
     tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
     return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
                radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
-               axis_world=-np.asarray(T_world_part, dtype=float)[:3, 2])
+               axis_world=-np.asarray(T_world_part, dtype=float)[:3, 2], seat_gap_m=seat_gap_m(task))
+
+
+def seat_gap_m(task) -> float:
+    """The task's seat gap (m), checked: >= 0, inf allowed (nothing stops the object)."""
+    gap = float(boundary.call_plugin(f"task '{task.name}' seat_gap_m", lambda: task.seat_gap_m))
+    if not gap >= 0:
+        raise AgileError(f"task '{task.name}': seat_gap_m {gap!r} must be >= 0 m (0: the object rests on the part "
+                         f"when assembled; inf: nothing stops it)")
+    return gap
 
 
 def _pose_summary(T: np.ndarray) -> TargetPose:
@@ -164,7 +173,7 @@ class Cell:
         """What evaluators may know about the task and the cell (``realization``: the Δx model in use)."""
         clearance = float(boundary.call_plugin(f"task '{task.name}' clearance_m", lambda: task.clearance_m))
         localization_m = localization_mm * 1e-3
-        reference = (reference_dx_m(realization, clearance, localization_m)
+        reference = (reference_dx_m(realization, clearance, localization_m, seat_gap_m(task))
                      if np.isfinite(clearance) and clearance > 0 else None)
         return EvaluationContext(task=task.name, clearance_m=clearance, localization_m=localization_m,
                                  outcome_samples=outcome_samples, make_evaluator=self.registry.evaluator,

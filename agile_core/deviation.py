@@ -11,17 +11,23 @@ object off its commanded pose -- the quantity the physics check measures --
 from every error source the physics has, force-normalized like the paper,
 ``dx_i(t) = F_i(t) / k_ref`` (docs/physics.md §3a has the derivation):
 
-* the lateral error ``e = e_t(t) + N(0, (σ_loc² + σ_rep²) I₂)``: the cell's
+* the lateral error ``e = e_t(t) + N(0, (σ_loc² + σ_rep² + σ_f²) I₂)``: the cell's
   part-localization error ``σ_loc`` (m, 1 σ per axis, one value for every
   robot: :data:`DEFAULT_LOCALIZATION_MM`), the robot's ISO 9283 repeatability
-  ``σ_rep = r / RP_PER_SIGMA`` (m), and the trail ``e_t`` (m) joint friction
-  leaves behind the path's last motion under the stiffness ``k``;
+  ``σ_rep = r / RP_PER_SIGMA`` (m), the trail ``e_t`` (m) joint friction
+  leaves behind the path's last motion under the stiffness ``k``, and where in
+  its dead band the joints stick (unknown: uniform over the disk of the lateral
+  friction band ``F_f``, ``σ_f = F_f / (2k)``, :data:`FRICTION_STATE_PER_BAND`);
 * ``F_lat = k · E[max(0, |e| − c_r)]`` inside the fit (``c_r`` half the task's
   diametral clearance), zero above the part's mouth;
+* the seat: the part's error along the axis ``z ~ N(0, σ_loc² + σ_rep²)``; one
+  that sits closer than measured meets the object before the command ends,
+  ``F_seat = k · max(0, z − g)`` with ``g`` the command's distance from the seat
+  (the task's ``seat_gap_m`` at the assembled pose; :func:`expected_seat_force_n`);
 * the stall: a tool that trails a tilt the bore does not admit meets the
   walls in two points, which must turn it against the joints' friction
   torque; their friction holds the peg back (:func:`stall`), and the part then
-  holds it with the impedance's push ``F_ax``; ``F = √(F_lat² + F_ax²)``.
+  holds it with the impedance's push ``F_ax``; ``F = √(F_lat² + max(F_ax, F_seat)²)``.
 
 The friction figures come from the robot's joint Coulomb losses ``f_j``
 (N·m) at each posture ``q(t)`` of its solved path (:func:`friction_terms`,
@@ -56,6 +62,7 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from scipy.special import ndtr
 
 MODELS = ("physical", "paper", "configuration")
 ALIASES = {"static": "paper"}  # the paper model's old name
@@ -74,6 +81,9 @@ STALL_DEPTH_CELLS = 256  # insertion depths the quasi-static stall balance is ev
 
 N_OUTCOME_SAMPLES = 4000
 OUTCOME_SEED = 20261215
+# Where in its dead band a robot's joints stick at the hold is unknown: uniform over the disk of the lateral
+# friction band F_f (maximum entropy on a bounded set), per axis a standard deviation F_f / 2.
+FRICTION_STATE_PER_BAND = 0.5
 TIE_N = 1e-3  # predicted forces closer than this (N) are the same outcome (the physics check's tie)
 
 
@@ -258,6 +268,25 @@ def expected_interference_offset_m(offset_m, sigma_m, radial_clearance_m) -> np.
     return np.maximum(0.0, r - radial_clearance_m) @ w
 
 
+def expected_seat_force_n(k_n_per_m: float, sigma_m: float, gap_m, push_n=0.0) -> np.ndarray:
+    """``E[max(a, k (z − m))]`` for ``z ~ N(0, σ²)``: the axial force on the seat, per point (n,).
+
+    The part sits ``z`` off its measured pose along the axis (the localization and repeatability error, σ per
+    axis as across it); the command ends ``m = gap_m`` above the seat, so a part that sits more than ``m``
+    closer holds the object back with the spring's push ``k (z − m)``; ``a`` (``push_n``) is what already holds
+    it (the stall's push), the shallower stop wins. Closed form ``a + k σ ψ((m + a/k) / σ)`` with the normal
+    partial expectation ``ψ(u) = φ(u) − u (1 − Φ(u))``; non-decreasing in σ and a, non-increasing in m.
+    """
+    m = np.asarray(gap_m, dtype=float)
+    a = np.broadcast_to(np.asarray(push_n, dtype=float), m.shape)
+    if not sigma_m > 0:
+        return np.maximum(a, -k_n_per_m * m)
+    with np.errstate(invalid="ignore"):
+        u = (m + a / k_n_per_m) / sigma_m
+        psi = np.where(np.isfinite(u), np.exp(-0.5 * u * u) / np.sqrt(2.0 * np.pi) - u * ndtr(-u), 0.0)
+    return a + k_n_per_m * sigma_m * psi
+
+
 @dataclass(frozen=True)
 class Fit:
     """The fit a path goes into: how deep each commanded point is in it and what it allows (SI units)."""
@@ -268,6 +297,7 @@ class Fit:
     success_tolerance_m: float  # a stall shorter than this still counts as assembled
     axis_world: np.ndarray | None = None  # (3,) unit direction into the part (world); None: the path's own motion
     friction: float = CONTACT_FRICTION  # μ of object on part
+    seat_gap_m: float = 0.0  # along the axis, from the assembled pose to where the part stops the object (inf: nothing)
 
     @property
     def diametral_clearance_m(self) -> float:
@@ -358,22 +388,28 @@ def physical_realization(
     axial_friction_n: np.ndarray | None = None,
     tilt_friction_nm: np.ndarray | None = None,
     tilt_rad: float = 0.0,
+    lateral_friction_n: np.ndarray | None = None,
 ) -> Realization:
     """The ``physical`` model of one robot (module docstring) from its figures, per path point (n,).
 
     ``trail_m``: the lateral lag joint friction leaves behind the commanded motion; ``fit`` None: every point
     is in the fit and nothing stalls (the bare lateral model); ``axial_friction_n`` (n,) the friction force
     along the fit's axis, ``tilt_friction_nm`` (n,) the torque that resists turning the tool, ``tilt_rad`` the
-    tilt the tool trails with as it goes in (at the assembled posture).
+    tilt the tool trails with as it goes in (at the assembled posture); ``lateral_friction_n`` (n,) the
+    friction force that resists moving the tip across the axis (its dead band: where in it the joints stick
+    is unknown, :data:`FRICTION_STATE_PER_BAND`).
     """
     trail = np.asarray(trail_m, dtype=float)
     n = len(trail)
     s_rep = float(sigma_from_repeatability_m(repeatability_m))
     sigma = float(np.hypot(localization_m, s_rep))
-    interference = expected_interference_offset_m(trail, sigma, radial_clearance_m)
+    F_f = np.zeros(n) if lateral_friction_n is None else np.asarray(lateral_friction_n, dtype=float)
+    s_fric = FRICTION_STATE_PER_BAND * F_f / k_n_per_m  # (n,) m, per axis
+    sigma_lat = np.hypot(sigma, s_fric)  # (n,)
+    interference = expected_interference_offset_m(trail, sigma_lat, radial_clearance_m)
     lateral = k_n_per_m * interference
     sources = {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
-               "trail_mm": trail * 1e3, "lateral_sigma_mm": sigma * 1e3,
+               "trail_mm": trail * 1e3, "lateral_sigma_mm": sigma_lat * 1e3, "friction_band_n": F_f,
                "radial_clearance_mm": radial_clearance_m * 1e3, "lateral_force_n": lateral}
     force = lateral
     if fit is not None:
@@ -384,9 +420,13 @@ def physical_realization(
         onset = fit.diametral_clearance_m / tilt_rad if tilt_rad > 0 else np.inf
         depth, axial, free = stall(fit, k_n_per_m, F_a, tau, onset, k_rot)  # (n,) each
         lateral = np.where(np.asarray(fit.depth_m, dtype=float) > 0, lateral, 0.0)  # no contact above the mouth
-        force = np.hypot(lateral, axial)  # perpendicular components
+        # The part's error along the axis: a part that sits closer than measured meets the object early.
+        gap = fit.engaged_m + fit.seat_gap_m - np.clip(np.asarray(fit.depth_m, dtype=float), 0.0, fit.engaged_m)
+        seat = expected_seat_force_n(k_n_per_m, sigma, gap, axial)
+        force = np.hypot(lateral, seat)  # perpendicular components
         short = fit.engaged_m - depth[-1]
         sources.update({"lateral_force_n": lateral, "axial_force_n": axial, "axial_friction_n": F_a,
+                        "seat_gap_m": gap, "seat_force_n": seat,
                         "tilt_friction_nm": tau, "tilt_rad": float(tilt_rad),
                         "bore_tilt_rad": fit.diametral_clearance_m / fit.engaged_m, "fit": fit,
                         "stall_short_mm": float(short * 1e3),
@@ -397,13 +437,15 @@ def physical_realization(
     return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources)
 
 
-def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0) -> float:
+def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0, seat_gap_m: float = np.inf) -> float:
     """Δx (m) of the cell's reference robot under ``model``: the cell's mean stiffness ``k_ref``, an ISO 9283
     repeatability equal to the task's diametral clearance ``c``, no joint friction, in this cell.
 
-    ``paper``: ``c`` (eqs. 4-6 with ``k = k_ref``); ``physical``: its hold force over ``k_ref``,
-    ``E[max(0, |e| − c/2)]`` with ``σ = hypot(σ_loc, c / RP_PER_SIGMA)``; ``configuration``: ``c + σ_loc``
-    (its error at the home posture plus the cell's). What ``threshold`` compares robots with by default.
+    ``paper``: ``c`` (eqs. 4-6 with ``k = k_ref``); ``physical``: its hold force at the assembled pose over
+    ``k_ref``: on the wall ``E[max(0, |e| − c/2)]`` with ``σ = hypot(σ_loc, c / RP_PER_SIGMA)``, in quadrature
+    with the seat's ``E[max(0, z − g)]`` for the task's seat gap ``g`` (inf: no seat); ``configuration``:
+    ``c + σ_loc`` (its error at the home posture plus the cell's). What ``threshold`` compares robots with by
+    default.
     """
     model = canonical_model(model)
     c = float(clearance_m)
@@ -412,7 +454,8 @@ def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0) 
     if model == "configuration":
         return c + float(localization_m)
     sigma = float(np.hypot(localization_m, sigma_from_repeatability_m(c)))
-    return float(expected_interference_offset_m(0.0, sigma, 0.5 * c)[0])
+    wall = float(expected_interference_offset_m(0.0, sigma, 0.5 * c)[0])
+    return float(np.hypot(wall, expected_seat_force_n(1.0, sigma, np.array([seat_gap_m]))[0]))
 
 
 def canonical_model(model: str) -> str:
@@ -493,13 +536,16 @@ def realize_details(
                 # The tip trails the command by the friction dead band along the last motion (Coulomb friction
                 # under a spring); across the fit's axis that lag is a lateral error, along it the stall's F_a.
                 move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
-                forces, torques = friction_terms(J_tip, f, np.stack([move, d], axis=1), lateral_basis(d))
+                across_axis = lateral_basis(d)  # (n, 2, 3)
+                forces, torques = friction_terms(J_tip, f, np.concatenate([np.stack([move, d], axis=1), across_axis],
+                                                                          axis=1), across_axis)
                 across = np.linalg.norm(move - np.sum(move * d, axis=1, keepdims=True) * d, axis=1)
                 w = friction_lag_wrench(J_tip[-1:], f, d[-1:])[0]  # going in, at the assembled posture
                 moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
                 r = physical_realization(k[i], x[i], localization_m, c_r, forces[:, 0] / k[i] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
-                                         tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2))
+                                         tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2),
+                                         lateral_friction_n=forces[:, 2:].mean(axis=1))
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["predicted_success"] < 0.5:
@@ -546,20 +592,51 @@ def _robot_rng(name: str) -> np.random.Generator:
     return np.random.default_rng([OUTCOME_SEED, zlib.crc32(name.encode())])
 
 
-@lru_cache(maxsize=8)
-def _shared_draws(n_samples: int) -> np.ndarray:
-    """(S, 2) the draws every robot shares: the localization error (read-only, cached)."""
-    d = np.random.default_rng(OUTCOME_SEED).standard_normal((n_samples, 2))
+def _draws_3d(rng: np.random.Generator, n_samples: int) -> np.ndarray:
+    """(S, 3) standard normal draws: two across the fit's axis, then one along it (read-only)."""
+    d = np.column_stack([rng.standard_normal((n_samples, 2)), rng.standard_normal(n_samples)])
     d.flags.writeable = False
     return d
+
+
+@lru_cache(maxsize=8)
+def _shared_draws(n_samples: int) -> np.ndarray:
+    """(S, 3) the draws every robot shares: the localization error (cached)."""
+    return _draws_3d(np.random.default_rng(OUTCOME_SEED), n_samples)
 
 
 @lru_cache(maxsize=256)
 def _own_draws(name: str, n_samples: int) -> np.ndarray:
-    """(1, S, 2) one robot's own draws (its repeatability offset; read-only, cached per name)."""
-    d = _robot_rng(name).standard_normal((1, n_samples, 2))
+    """(S, 3) one robot's own draws (its repeatability offset; cached per name)."""
+    return _draws_3d(_robot_rng(name), n_samples)
+
+
+@lru_cache(maxsize=256)
+def _friction_states(name: str, n_samples: int) -> np.ndarray:
+    """(S, 2) one robot's friction states at the hold, uniform over the unit disk (cached per name)."""
+    u = np.random.default_rng([OUTCOME_SEED, zlib.crc32(name.encode()), 1]).random((n_samples, 2))
+    d = np.sqrt(u[:, :1]) * np.column_stack([np.cos(2 * np.pi * u[:, 1]), np.sin(2 * np.pi * u[:, 1])])
     d.flags.writeable = False
     return d
+
+
+def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.ndarray) -> np.ndarray:
+    """The ``physical`` model's hold force (N) at the assembled pose for given part errors, (S,) each.
+
+    ``lateral_error_m``: length of the tip's error across the fit's axis (part error, repeatability offset and
+    friction trail); ``axial_error_m``: how much closer than measured the part sits along the axis. Wall:
+    ``k · max(0, |e| − c_r)``; seat: the stall's push or the spring's push on a part met early, the larger
+    (:func:`expected_seat_force_n` is its mean); perpendicular, so in quadrature. ``inf``: a predicted jam.
+    """
+    src = r.sources
+    k = float(r.stiffness_n_per_m[-1])
+    lateral = k * np.maximum(0.0, np.asarray(lateral_error_m, dtype=float) - src["radial_clearance_mm"] * 1e-3)
+    if src.get("fit") is None:
+        return lateral
+    if src["predicted_success"] < 0.5:  # a part it does not assemble is no outcome to win with
+        return np.full_like(lateral, np.inf)
+    seat = np.maximum(src["axial_force_n"][-1], k * (np.asarray(axial_error_m, dtype=float) - src["seat_gap_m"][-1]))
+    return np.hypot(lateral, seat)
 
 
 @lru_cache(maxsize=256)
@@ -574,11 +651,11 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
                     n_samples: int = N_OUTCOME_SAMPLES) -> dict[str, np.ndarray]:
     """Per robot, (S,) predicted hold force (N) on S parts at the path's last point (the assembled pose).
 
-    ``physical``: the lateral error of draw s is the shared localization error,
-    the robot's own repeatability offset (independent per robot) and its
-    friction trail (along the path's last motion, the same for every robot),
-    the force ``k · max(0, |e| − c_r)`` with the stall's push added in quadrature,
-    and ``inf`` for a robot predicted to jam (it assembles no part). Other
+    ``physical``: the error of draw s is the shared localization error and the
+    robot's own repeatability offset (independent per robot), in 3-D, plus the
+    friction trail across the axis (along the path's last motion, the same for
+    every robot); :func:`hold_force_n` turns it into the force on the wall and
+    the seat, ``inf`` for a robot predicted to jam (it assembles no part). Other
     models: ``F · |z|`` with ``F = k_ref · dx`` at the last point and the robot's
     own 2-D standard normal ``z`` (its positioning error along the path).
     Deterministic: fixed seeds (the shared stream and one per robot name).
@@ -590,24 +667,15 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
         own = _own_draws(name, n_samples)
         if model == "physical":
             src = r.sources
-            loc = src["localization_sigma_mm"] * 1e-3
-            rep = src["repeatability_sigma_mm"] * 1e-3
+            e = src["localization_sigma_mm"] * 1e-3 * shared + src["repeatability_sigma_mm"] * 1e-3 * own  # (S, 3)
             # The friction lag trails the last motion, the same path for every robot: one shared direction.
-            e = loc * shared + rep * own[0] + np.array([src["trail_mm"][-1] * 1e-3, 0.0])  # (S, 2)
-            c = src["radial_clearance_mm"] * 1e-3
-            k = float(r.stiffness_n_per_m[-1])
-            force = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - c)
-            fit = src.get("fit")
-            if fit is not None:
-                # The stall is the same on every part; a part it does not assemble is no outcome to win with
-                # (the physics: success first).
-                force = np.hypot(force, src["axial_force_n"][-1])
-                if src["predicted_success"] < 0.5:
-                    force = np.full_like(force, np.inf)
-            out[name] = force
+            # Where the joints stick in their dead band: a lateral offset F_f / k at most.
+            stick = src["friction_band_n"][-1] / float(r.stiffness_n_per_m[-1]) * _friction_states(name, n_samples)
+            lateral = np.linalg.norm(e[:, :2] + stick + np.array([src["trail_mm"][-1] * 1e-3, 0.0]), axis=1)
+            out[name] = hold_force_n(r, lateral, e[:, 2])
         else:
             F = float(r.stiffness_n_per_m[-1] * r.error_m[-1])
-            out[name] = F * np.linalg.norm(own[0], axis=1)
+            out[name] = F * np.linalg.norm(own[:, :2], axis=1)
     return out
 
 

@@ -172,6 +172,10 @@ class TaskGeometry:
     thread_pitch_m: float | None = None  # axial advance per turn; None = no thread
     thread_tolerance_m: float = 0.0  # axial play off the helix while the thread is engaged
     unscrew_sign: float = 1.0  # sign of the z rotation that unscrews (+1 right-hand, -1 left-hand)
+    # Along the axis, how far below the assembled pose the part stops the object (a blind hole's bottom, a
+    # screw head's face): 0 = it rests there when assembled; math.inf = nothing stops it (a through-hole).
+    # A part localized too close presses the object on it with the spring's push (docs/physics.md §3a).
+    seat_gap_m: float = 0.0
 
 
 @runtime_checkable
@@ -237,6 +241,11 @@ class Task(Protocol):
     @property
     def success_tolerance_m(self) -> float:
         """How close to the assembled pose counts as assembled (m)."""
+        ...
+
+    @property
+    def seat_gap_m(self) -> float:
+        """How far past the assembled pose the part stops the object along the axis (m; inf: nothing does)."""
         ...
 
     def geoms(self) -> list[Geom]:

@@ -2,9 +2,10 @@
 
 ``physics_validation.py`` compares medians; this compares runs. Every physics run records the part's
 localization error and the robot's offset it drew (common random numbers), so the ``physical`` model can be
-evaluated on exactly those errors: lateral error ``e`` across the fit's axis plus the robot's friction trail
-behind the path's last motion, ``F = √((k · max(0, |e| − c_r))² + F_ax²)`` with the model's stall force
-``F_ax``, a predicted jam marked. Per robot it prints the medians, the ratio of the mean measured to the
+evaluated on exactly those errors (``agile_core.deviation.hold_force_n``): the error ``e`` across the fit's
+axis plus the robot's friction trail behind the path's last motion on the wall, ``k · max(0, |e| − c_r)``, and
+in quadrature the seat's push ``max(F_ax, k (z − g))`` of a part that sits ``z`` closer along the axis than
+measured (``F_ax`` the model's stall force, ``g`` the seat gap), a predicted jam marked. Per robot it prints the medians, the ratio of the mean measured to the
 mean predicted force and the per-run Pearson r; per arm family the median ratio (a family the model
 under-predicts everywhere shows a ratio above the others); and per task Kendall's τ-b of the per-run-median prediction against the physics ranking (success
 first, then median hold force) next to the τ-b of G that ``physics_validation.py`` reports.
@@ -33,21 +34,18 @@ sys.path.insert(0, str(ROOT / "plugins"))
 from physics_validation import VARIANTS, CachedSimulator  # noqa: E402
 
 from agile_core.cell import Cell, task_fit  # noqa: E402
-from agile_core.deviation import motion_directions, realize_details  # noqa: E402
+from agile_core.deviation import hold_force_n, motion_directions, realize_details  # noqa: E402
 from agile_physics.simulate import PhysicsOptions  # noqa: E402
 from agile_physics.validate import RANK_METRIC, physics_ranks, simulate_cell  # noqa: E402
 
 
 def predicted_hold_n(real, run, axis_world: np.ndarray, R_world_part: np.ndarray, trail_dir: np.ndarray) -> float:
     """The physical model's hold force (N) for one physics run's own errors (inf: predicted jam)."""
-    src = real.sources
-    if src.get("predicted_success", 1.0) < 0.5:
-        return float("inf")
     # The command is planned for the measured part; the true part sits at +d in the measured frame.
     e = -R_world_part @ (np.asarray(run.localization_mm) * 1e-3) + np.asarray(run.robot_offset_mm) * 1e-3
-    e = e - (e @ axis_world) * axis_world + src["trail_mm"][-1] * 1e-3 * trail_dir
-    lateral = float(real.stiffness_n_per_m[-1]) * max(0.0, float(np.linalg.norm(e)) - src["radial_clearance_mm"] * 1e-3)
-    return float(np.hypot(lateral, src.get("axial_force_n", np.zeros(1))[-1]))
+    along = float(e @ axis_world)  # > 0: the part sits closer than measured
+    lateral = e - along * axis_world + real.sources["trail_mm"][-1] * 1e-3 * trail_dir
+    return float(hold_force_n(real, np.array([np.linalg.norm(lateral)]), np.array([along]))[0])
 
 
 def family(model: str) -> str:

@@ -258,8 +258,10 @@ def test_recording_and_plot_with_evaluators_other_than_aif(tmp_path, cli, evalua
 def test_recording_says_a_near_tie():
     from agile_core.recording import _choice_text
 
-    text = _choice_text(allocate("peg_in_hole"))
-    assert text.startswith("peg_in_hole: chosen panda — a near-tie with ur5e") and "P(best)=0.427" in text
+    report = allocate("peg_in_hole")
+    text = _choice_text(report)
+    panda = next(r for r in report.robots if r.name == "panda")
+    assert text.startswith("peg_in_hole: chosen panda — a near-tie with ur5e") and f"P(best)={panda.probability:.3f}" in text
 
 
 def test_policy_option_rolls_out_the_given_policy(cli):

@@ -79,6 +79,9 @@ def test_derived_values_are_printed_and_written(imported):
     assert spec["goal_cloud"]["center_mm"][2] > 0 and spec["env"]["max_step_mm"] <= 3.0
     assert task.kind == "mesh" and len(task.geoms()) == len(g["part_hulls"]) + len(g["insert_hulls"])
     np.testing.assert_allclose(task.T_part_assembled[:3, 3], [0.0, 0.0, -(DEPTH_MM - 0.05) * 1e-3], atol=1e-6)
+    # the pin rests on the hole's bottom at its CAD placement, a quarter clearance below the assembled pose
+    assert task.seat_gap_m == pytest.approx(0.25 * g["clearance_mm"] * 1e-3, rel=1e-3)
+    assert task.seat_gap_m == g["source"]["seat_gap_mm"] * 1e-3
 
 
 def _collider(task):

@@ -34,6 +34,7 @@ class VerticalApproach:
     clearance_m = 2e-4
     spins_tool = False
     success_tolerance_m = 1e-3
+    seat_gap_m = 0.0
 
     def geoms(self):
         return []

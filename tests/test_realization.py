@@ -302,3 +302,72 @@ def test_interference_with_a_trail_matches_a_monte_carlo_rice():
         assert expected_interference_offset_m([mu], sigma, c)[0] == pytest.approx(mc, rel=0.02)
     assert expected_interference_offset_m([0.0], 0.3e-3, 0.1e-3)[0] == pytest.approx(
         _rayleigh_interference(0.3e-3, 0.1e-3), rel=2e-3)
+
+
+# -- the seat (a part localized too close along the axis) and the friction state at the hold ----------------
+def test_expected_seat_force_matches_a_monte_carlo_of_the_normal():
+    """E[max(a, k (z - m))], z ~ N(0, σ²), against scipy's normal sampled directly (not the closed form)."""
+    from scipy.stats import norm
+
+    from agile_core.deviation import expected_seat_force_n
+
+    z = norm(scale=0.3e-3).rvs(size=1_000_000, random_state=3)
+    for k, m, a in ((2000.0, 0.0, 0.0), (1500.0, 0.2e-3, 0.0), (1500.0, 0.1e-3, 0.4), (600.0, 5e-3, 0.0)):
+        mc = np.maximum(a, k * (z - m)).mean()
+        got = expected_seat_force_n(k, 0.3e-3, np.array([m]), a)[0]
+        assert got == pytest.approx(mc, rel=5e-3, abs=1e-6), (k, m, a)
+    # nothing stops the object (a through-hole): no seat force; no error: the stall's push alone
+    assert expected_seat_force_n(2000.0, 0.3e-3, np.array([np.inf]))[0] == 0.0
+    assert expected_seat_force_n(2000.0, 0.0, np.array([0.0]), 0.25)[0] == 0.25
+
+
+def test_seat_force_only_at_the_end_of_the_fit_and_only_with_a_seat():
+    from dataclasses import replace
+
+    from agile_core.deviation import physical_realization
+
+    fit = _fit(np.linspace(0.0, 20.0, 41))
+    kw = dict(k_n_per_m=2000.0, repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
+              trail_m=np.zeros(41), k_ref_n_per_m=2000.0)
+    seated = physical_realization(**kw, fit=fit).sources
+    through = physical_realization(**kw, fit=replace(fit, seat_gap_m=np.inf)).sources
+    assert seated["seat_force_n"][-1] == pytest.approx(2000.0 * seated["lateral_sigma_mm"][-1] * 1e-3 / np.sqrt(2 * np.pi))
+    assert seated["seat_force_n"][:-4].max() < 1e-6  # 2 mm and more above the seat: no part sits that close
+    assert np.all(through["seat_force_n"] == 0.0)
+    assert seated["hold_force_n"][-1] > through["hold_force_n"][-1] == pytest.approx(through["lateral_force_n"][-1])
+
+
+def test_per_run_hold_force_is_wall_and_seat_in_quadrature():
+    from agile_core.deviation import hold_force_n, physical_realization
+
+    r = physical_realization(2000.0, 0.0, 0.3e-3, 0.1e-3, np.zeros(3), 2000.0, fit=_fit([0.0, 10.0, 20.0]))
+    got = hold_force_n(r, np.array([0.05e-3, 0.35e-3, 0.35e-3, 0.35e-3]), np.array([0.2e-3, 0.2e-3, -0.2e-3, 0.0]))
+    np.testing.assert_allclose(got, [0.4, np.hypot(0.5, 0.4), 0.5, 0.5])
+
+
+def test_friction_band_raises_the_hold_force_and_spreads_the_outcome():
+    """The unknown friction state at the hold: a wider band, a higher mean force and a wider spread of draws."""
+    from agile_core.deviation import outcome_samples, physical_realization
+
+    kw = dict(k_n_per_m=1500.0, repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
+              trail_m=np.zeros(1), k_ref_n_per_m=2000.0)
+    bands = (0.0, 0.2, 0.6, 1.2)
+    r = [physical_realization(**kw, lateral_friction_n=np.array([f])) for f in bands]
+    dx = [x.dx_m[0] for x in r]
+    assert np.all(np.diff(dx) > 0)
+    draws = [outcome_samples(["same"], [x], "physical")["same"] for x in r]  # one name: the same draws
+    assert np.all(np.diff([np.std(d) for d in draws]) > 0)
+    for d, x in zip(draws, r):  # the draws' mean is the model's expected hold force
+        assert d.mean() == pytest.approx(x.sources["hold_force_n"][0], rel=0.1)
+
+
+def test_a_frictionless_arm_keeps_its_draws_and_a_friction_arm_wins_less():
+    """Equal stiffness and errors: the arm whose joints may stick anywhere in a 0.6 N band wins fewer draws."""
+    from agile_core.deviation import best_outcome_probability, outcome_samples, physical_realization
+
+    kw = dict(k_n_per_m=1500.0, repeatability_m=0.0, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
+              trail_m=np.zeros(1), k_ref_n_per_m=1500.0)
+    clean, sticky = (physical_realization(**kw, lateral_friction_n=np.array([f])) for f in (0.0, 0.6))
+    s = outcome_samples(["clean", "sticky"], [clean, sticky], "physical")
+    p = best_outcome_probability(np.stack([s["clean"], s["sticky"]]), tie=1e-3)
+    assert p[0] > 0.6 > 0.4 > p[1] > 0.05  # better, not certain: the sticky arm's state may also help it

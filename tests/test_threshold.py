@@ -172,6 +172,10 @@ def test_reference_robot_under_each_deviation_model():
         rayleigh = sigma * np.sqrt(2 * np.pi) * norm.cdf(-(c / 2) / sigma)  # E[max(0, R - c/2)], R ~ Rayleigh(σ)
         # the model's 2-D quadrature: 0.2 % at the shipped cell's c/2σ = 0.33, up to 1.4 % at 0.9-1.8
         assert reference_dx_m("physical", c, loc_m) == pytest.approx(rayleigh, rel=2e-3 if loc_m >= 0.3e-3 else 1.5e-2)
+        # seated (the shipped tasks): the seat's E[max(0, z)] = σ / √(2π) in quadrature; a through-hole: none
+        assert reference_dx_m("physical", c, loc_m, 0.0) == pytest.approx(
+            np.hypot(reference_dx_m("physical", c, loc_m), sigma * norm.pdf(0.0)), rel=1e-9)
+        assert reference_dx_m("physical", c, loc_m, np.inf) == reference_dx_m("physical", c, loc_m)
     # more localization error: a reference that presses more
     assert reference_dx_m("physical", c, 0.1e-3) < reference_dx_m("physical", c, 0.3e-3)
     ctx = EvaluationContext(task="t", clearance_m=c, reference_dx_m=reference_dx_m("physical", c, loc))
@@ -182,16 +186,18 @@ def test_reference_robot_under_each_deviation_model():
 @pytest.mark.parametrize("task", ["peg_in_hole", "screwing", "connector_insertion"])
 def test_default_threshold_under_the_physical_model_rejects_only_robots_worse_than_the_reference(task):
     """With the default model the reference robot carries the cell's localization error too, so the paper's
-    robots are not all rejected (they all insert in the physics); the one rejected is somewhere worse in Δx
-    than the reference, and the ones kept nowhere are."""
+    robots are not all rejected (they all insert in the physics); the ones rejected are somewhere worse in Δx
+    than the reference (iiwa everywhere: the stiffest; Panda on two tasks: its joint friction's unknown state,
+    which the frictionless reference does not have), and the ones kept nowhere are."""
     from agile_core.cell import Cell
 
     run = Cell().run(task, evaluator="threshold")
     ref = run.context.reference_dx_m
-    assert ref == pytest.approx(0.2836e-3, rel=1e-2)  # every shipped task: 0.2 mm clearance, 0.3 mm localization
+    # every shipped task: 0.2 mm clearance, 0.3 mm localization, seated: wall 0.2836 mm ⊕ seat 0.1217 mm
+    assert ref == pytest.approx(0.3086e-3, rel=1e-2)
     by = {r.name: r for r in run.report.robots}
     dx_max = {c.name: float(np.max(c.dx_m)) for c in run.candidates}
-    assert run.report.chosen == "panda"
+    assert run.report.chosen in ("panda", "ur5e")
     for name, r in by.items():
         if r.feasible:
             assert dx_max[name] <= ref, (name, dx_max[name], ref)

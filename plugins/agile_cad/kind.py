@@ -91,8 +91,11 @@ def mesh_task(g: MeshGeometry, data_dir: Path) -> TaskGeometry:
             geoms.append(mesh_geom(f"{body}_hull{i}", body, path))
     for field in ("part_mesh", "insert_mesh"):
         resolve_inside(Path(data_dir) / "task.yaml", getattr(g, field), f"geometry.{field}")
+    # The CAD placement is where the insert rests on the part; `task new` puts the assembled pose seat_gap
+    # above it (a hand-written mesh task without the record: at it).
+    seat_gap_mm = g.source.seat_gap_mm if g.source is not None else 0.0
     return TaskGeometry(geoms, np.array([0.0, 0.0, -g.assembled_depth_mm * 1e-3]), g.insert_length_mm * 1e-3,
-                        g.clearance_mm * 1e-3)
+                        g.clearance_mm * 1e-3, seat_gap_m=seat_gap_mm * 1e-3)
 
 
 class Kind:

@@ -132,6 +132,10 @@ class AssemblyTask:
         return self.spec.env.goal_tolerance_mm * 1e-3
 
     @property
+    def seat_gap_m(self) -> float:
+        return float(self.geometry.seat_gap_m)
+
+    @property
     def goal_cloud_box_m(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo (3,), hi (3,)) of the goal cloud in the part frame, m."""
         gc = self.spec.goal_cloud
