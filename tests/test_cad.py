@@ -366,3 +366,41 @@ def test_the_docs_example_pair_is_two_closed_chamfered_meshes(tmp_path):
     tip = pin_mesh.vertices[np.isclose(pin_mesh.vertices[:, 2], -20.0)]
     assert np.hypot(tip[:, 0], tip[:, 1]).max() == pytest.approx(5.0 - mod.CHAMFER_MM, abs=1e-6)  # chamfered tip
     assert len(block.faces) + len(pin_mesh.faces) >= 2 * mod.TRIANGLES
+
+
+@pytest.mark.parametrize("option,value", [("--assembled-pose", "0,0,nan"), ("--assembled-pose", "0,0,inf"),
+                                          ("--assembled-pose", "0,0,0,0,-inf,0"), ("--clearance-mm", "inf"),
+                                          ("--clearance-mm", "nan")])
+def test_non_finite_numbers_are_one_line_errors(option, value, tmp_path, cli):
+    part, peg = block_with_hole(tmp_path / "b.stl"), pin(tmp_path / "p.stl")
+    tasks = tmp_path / "tasks"
+    result = cli("task", "new", "x", "--part", str(part), "--insert", str(peg), "--tasks-dir", str(tasks),
+                 option, value)
+    assert result.exit_code == 1, result.output
+    err = result.output.strip().splitlines()[-1]
+    assert err.startswith("error: ") and option in err and "finite" in err, result.output
+    assert "Traceback" not in result.output and not tasks.exists()
+
+
+def test_a_task_file_with_an_infinite_clearance_is_refused(imported, tmp_path):
+    from pydantic import ValidationError
+
+    from agile_cad.kind import MeshGeometry
+
+    g = yaml.safe_load((imported[0].data_dir / "task.yaml").read_text())["geometry"]
+    MeshGeometry.model_validate(g)
+    with pytest.raises(ValidationError, match="clearance_mm"):
+        MeshGeometry.model_validate({**g, "clearance_mm": float("inf")})
+
+
+def test_a_given_clearance_far_from_the_measured_one_is_warned(imported):
+    _, _, d = imported
+    lines = []
+    new_task("wide", d / "block.stl", d / "pin.obj", tasks_dir=d / "tasks", clearance_mm=1.0, decomposition=FAST,
+             say=lines.append)
+    warned = [ln for ln in lines if ln.startswith("warning: --clearance-mm 1")]
+    assert len(warned) == 1 and "measured" in warned[0], lines
+    lines = []
+    new_task("near", d / "block.stl", d / "pin.obj", tasks_dir=d / "tasks", clearance_mm=0.25, decomposition=FAST,
+             say=lines.append)
+    assert not [ln for ln in lines if ln.startswith("warning:")], lines

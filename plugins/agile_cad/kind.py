@@ -64,7 +64,7 @@ class MeshGeometry(_Strict):
     insert_hulls: list[str] = Field(min_length=1, description="convex pieces of the insert")
     assembled_depth_mm: float = Field(description="the insert's tip below the mouth when assembled")
     insert_length_mm: float = Field(gt=0, description="tip to held end")
-    clearance_mm: float = Field(gt=0, description="diametral clearance of the fit")
+    clearance_mm: float = Field(gt=0, allow_inf_nan=False, description="diametral clearance of the fit")
     source: ImportRecord | None = None
 
     @field_validator("part_mesh", "insert_mesh")

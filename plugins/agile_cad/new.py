@@ -63,6 +63,8 @@ def parse_pose(text: str | None) -> np.ndarray | None:
     v = np.array([float(p) for p in text.replace(" ", "").split(",")])
     if len(v) not in (3, 6):
         raise ValueError(text)
+    if not np.all(np.isfinite(v)):  # float() reads nan/inf; the pose matrix would break the fit much later
+        raise ValueError(text)
     return np.concatenate([v, np.zeros(6 - len(v))])
 
 
@@ -182,6 +184,10 @@ def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, 
         say(f"clearance: {clearance_mm:.4g} mm (derived: measured between the meshes)")
     elif measured_mm is not None:
         say(f"clearance: {clearance_mm:g} mm (given; {measured_mm:.4g} mm measured between the meshes)")
+        # The given value sets the tolerances and the fit; far from the geometry it is likely a typo or a unit slip.
+        if measured_mm > 0 and not 0.5 <= clearance_mm / measured_mm <= 2.0:
+            say(f"warning: --clearance-mm {clearance_mm:g} is {clearance_mm / measured_mm:.3g}× the measured "
+                f"{measured_mm:.4g} mm; check the value (omit --clearance-mm to use the measured one)")
     clearance_mm = float(f"{clearance_mm:.4g}")
     # A seated insert touches the bottom of a blind hole; hull pieces round that corner, so the task's
     # assembled pose sits a hair above the CAD placement (a quarter of the clearance, at most 0.05 mm).
@@ -330,14 +336,14 @@ def new_task(name: str, part_file: Path, insert_file: Path, *, tasks_dir: Path |
     try:
         pose6 = parse_pose(assembled_pose)
     except ValueError:
-        raise ConfigError(f"--assembled-pose {assembled_pose}: expected x,y,z or x,y,z,rx,ry,rz "
+        raise ConfigError(f"--assembled-pose {assembled_pose}: expected x,y,z or x,y,z,rx,ry,rz, finite numbers "
                           f"(file units, degrees)") from None
     try:
         axis_given = fit.direction_from_text(axis) if axis is not None else None
     except ValueError:
         raise ConfigError(f"--axis {axis}: expected +x, -y, z … or three numbers ax,ay,az") from None
-    if clearance_mm is not None and not clearance_mm > 0:
-        raise ConfigError(f"--clearance-mm {clearance_mm:g}: must be > 0")
+    if clearance_mm is not None and not (clearance_mm > 0 and np.isfinite(clearance_mm)):
+        raise ConfigError(f"--clearance-mm {clearance_mm:g}: must be a finite number > 0 (mm)")
     dec = decomposition or Decomposition()
 
     # 1-8, or all of it from the cache when the same files are imported with the same options.
