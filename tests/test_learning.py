@@ -379,3 +379,47 @@ def test_exploration_floor_holds_a_run_that_succeeds_rarely_not_only_one_that_ne
     _explore(early, {"success_rate": 0.5}, 1)  # a run that learns quickly never gets the floor
     _explore(early, {"success_rate": 0.0}, STALL_FRAMES)
     assert bool(early.explored) and float(early.std_min) < STALL_STD
+
+
+@pytest.mark.parametrize("option,value,rule", [("--lr", "-1", "must be > 0"), ("--lr", "nan", "must be a finite number > 0"),
+                                               ("--n-envs", "0", "must be > 0"),
+                                               ("--entropy-coeff", "-1", "must be >= 0"),
+                                               ("--init-std", "0", "must be > 0")])
+def test_bad_ppo_override_is_one_line_naming_the_option(option, value, rule, tmp_path, cli):
+    out = tmp_path / "run"
+    r = cli("learn", "peg_in_hole", "--frames", "3000", "--out", str(out), option, value)
+    assert r.exit_code == 2 and r.output.strip() == f"error: {option} {value}: {rule}", r.output
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("under", ["", "sub"])
+def test_out_that_is_a_file_is_refused_before_training(under, tmp_path, cli):
+    afile = tmp_path / "afile"
+    afile.write_text("keep")
+    out = afile / under if under else afile
+    r = cli("learn", "peg_in_hole", "--frames", "3000", "--out", str(out))
+    assert r.exit_code == 2 and r.output.count("\n") == 1, r.output
+    assert r.output.startswith(f"error: --out {out}: not a directory") and afile.read_text() == "keep"
+
+
+def test_a_member_that_raises_is_reported_not_called_missing(cli):
+    from agile_core.registry import default_registry
+
+    class Broken(AssemblyTask):
+        @property
+        def ppo(self):
+            return self.spec.no_such_section  # a plugin bug: AttributeError inside the property
+
+    reg = default_registry()
+    reg.tasks["peg_in_hole"] = Broken(PROJECT / "tasks" / "peg_in_hole")
+    r = cli("learn", "peg_in_hole", "--frames", "3000")
+    assert r.exit_code == 1 and r.output.count("\n") == 1, r.output
+    assert "reading 'ppo' raised AttributeError" in r.output and "no_such_section" in r.output
+    assert "lacks" not in r.output
+
+    class Lacking:
+        name = "peg_in_hole"
+
+    reg.tasks["peg_in_hole"] = Lacking()
+    r = cli("learn", "peg_in_hole", "--frames", "3000")
+    assert r.exit_code == 1 and "is not learnable" in r.output and "ppo" in r.output, r.output

@@ -14,19 +14,83 @@ from agile_core.cli.common import ExecutorOpt, JsonOpt, RayAddressOpt, WorkersOp
 from agile_core.errors import UsageError
 
 
-def _task(name: str):
-    from agile_core.registry import default_registry
+_ABSENT = object()
 
-    from agile_core.errors import AgileError
+
+def _learnable_members() -> list[str]:
+    """The members LearnableTask (and the Task it extends) declares."""
     from agile_core.interfaces import LearnableTask
+
+    return sorted({m for c in LearnableTask.__mro__ if c.__module__ == LearnableTask.__module__
+                   for m in vars(c) if not m.startswith("_")})
+
+
+def _task(name: str):
+    import inspect
+
+    from agile_core.boundary import _describe
+    from agile_core.errors import AgileError, PluginError
+    from agile_core.registry import default_registry
 
     reg = default_registry()
     task = reg.task(name)
-    # The protocol check reads every member, so a broken task.yaml is a one-line error here, before any work.
-    if not isinstance(task, LearnableTask):
-        raise AgileError(f"task '{name}' (plugin '{reg.task_plugin[name]}') is not learnable: it lacks the "
-                         "LearnableTask members (goal_cloud_box_m, env, ppo, …; see docs/plugins.md)")
+    what = f"task '{name}' (plugin '{reg.task_plugin[name]}')"
+    # Every member is read here, so a broken task.yaml is a one-line error before any work. Read one by one,
+    # not through isinstance(task, LearnableTask): that turns an AttributeError raised *inside* a property
+    # into "lacks the member", hiding the plugin's real error.
+    missing = []
+    for member in _learnable_members():
+        try:
+            getattr(task, member)
+        except AgileError:
+            raise
+        except AttributeError as exc:
+            if inspect.getattr_static(task, member, _ABSENT) is _ABSENT:
+                missing.append(member)
+                continue
+            raise PluginError(f"{what}: reading '{member}' raised {_describe(exc)}") from None
+        except Exception as exc:  # noqa: BLE001 - the plugin's fault, reported as such
+            raise PluginError(f"{what}: reading '{member}' raised {_describe(exc)}") from None
+    if missing:
+        raise AgileError(f"{what} is not learnable: it lacks the LearnableTask members {', '.join(missing)} "
+                         "(see docs/plugins.md)")
     return task
+
+
+_BOUNDS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+
+
+def _ppo_settings(task, overrides: dict):
+    """The task's PPO settings with the command line's overrides; a bad override is a one-line UsageError."""
+    from pydantic import ValidationError
+
+    try:
+        return task.ppo.model_validate({**task.ppo.model_dump(), **overrides})
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = str(err["loc"][0]) if err["loc"] else ""
+        if field not in overrides:  # not the command line's value: the task's own settings
+            raise UsageError(f"task '{task.name}' ppo.{field}: {err['msg']}") from None
+        value = err.get("input")
+        value = f"{value:g}" if isinstance(value, float) else str(value)
+        # The field's bounds, also for nan/inf (pydantic then names only the finiteness).
+        bounds = [f"{_BOUNDS[k]} {getattr(m, k):g}" for m in type(task.ppo).model_fields[field].metadata
+                  for k in _BOUNDS if getattr(m, k, None) is not None]
+        finite = "a finite number " if err["type"] == "finite_number" else ""
+        rule = f"must be {finite}{' and '.join(bounds)}".strip() if bounds or finite else err["msg"]
+        raise UsageError(f"--{field.replace('_', '-')} {value}: {rule}") from None
+
+
+def _check_out(out: Optional[Path]) -> None:
+    """--out must be (or become) a folder: a file there fails only after the training has started."""
+    if out is None:
+        return
+    p = out
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    if p.exists() and not p.is_dir():
+        where = "" if p == out else f" ({p} is a file)"
+        raise UsageError(f"--out {out}: not a directory{where}; choose a folder (it is created if missing)")
 
 
 def _parse_hidden(text: Optional[str]) -> Optional[list[int]]:
@@ -129,7 +193,8 @@ def register(app: typer.Typer) -> None:
         from agile_learning.scale import learn_many_command, task_names_of
 
         names = task_names_of(task_names, all_tasks, collector_workers)
-        task = [_task(n) for n in names][0]
+        tasks = [_task(n) for n in names]
+        task = tasks[0]
         overrides = {
             k: v
             for k, v in dict(
@@ -143,12 +208,13 @@ def register(app: typer.Typer) -> None:
             raise UsageError(f"--frames {frames}: must be >= 0")
         if frames == 0 and not resume:
             raise UsageError("--frames 0 trains nothing; pass --resume to rewrite the nominal path of a checkpoint")
+        cfg = [_ppo_settings(t, overrides) for t in tasks][0]  # every task's, before any is trained
+        _check_out(out)
         if len(names) > 1 or all_tasks or executor != "local":
             return learn_many_command(names, overrides, seed=seed, out=out, resume=resume, install=install,
                                       eval_every=eval_every, stop_at=stop_at, executor=executor,
                                       ray_address=ray_address, workers=workers, json_out=json_out,
                                       all_tasks=all_tasks)
-        cfg = task.ppo.model_validate({**task.ppo.model_dump(), **overrides})
         out_dir = out or Path("out") / "learn" / task.name
         if not resume and (out_dir / "checkpoint.pt").exists():
             raise UsageError(f"{out_dir / 'checkpoint.pt'} exists; pass --resume to continue it or choose another --out")
