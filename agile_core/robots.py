@@ -7,6 +7,7 @@ defining the same robot name are an error, wherever they live.
 
 from __future__ import annotations
 
+import difflib
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,16 +47,43 @@ def _short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def format_validation_error(where: str, exc: ValidationError) -> str:
-    """First pydantic error as '<file>: <field>: <problem>'."""
-    err = exc.errors(include_url=False)[0]
+def _did_you_mean(word: str, choices: Iterable[str]) -> str:
+    close = difflib.get_close_matches(word, list(choices), n=1)
+    return f"did you mean '{close[0]}'?" if close else ""
+
+
+def _model_hint(model: object, model_names: Iterable[str] | None) -> str:
+    """'did you mean ...' for a model name: the family prefix added (Panda -> robosuite:Panda), else a close name."""
+    if model_names is None or not isinstance(model, str):
+        return ""
+    names = sorted(model_names)
+    prefixed = [n for n in names if ":" not in model and n.split(":", 1)[-1] == model]
+    if prefixed:
+        return f"did you mean '{prefixed[0]}'?"
+    return _did_you_mean(model, names)
+
+
+def format_validation_error(where: str, exc: ValidationError, model_names: Iterable[str] | None = None) -> str:
+    """The most telling pydantic error as '<file>: <field>: <problem>'.
+
+    An unknown field comes first: a typo'd key also leaves its real field missing, and
+    "required field is missing" alone never names the typo.
+    """
+    errors = exc.errors(include_url=False)
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
     if err["type"] == "extra_forbidden":
-        fields = ", ".join(RobotSpec.model_fields) if len(err["loc"]) == 1 else "pos_m, rpy_deg"
-        return f"{where}: unknown field '{loc}'; valid fields: {fields}"
+        fields = list(RobotSpec.model_fields) if len(err["loc"]) == 1 else ["pos_m", "rpy_deg"]
+        hint = _did_you_mean(str(err["loc"][-1]), fields)
+        valid = ", ".join(fields)
+        return (f"{where}: unknown field '{loc}' — {hint} (valid fields: {valid})" if hint
+                else f"{where}: unknown field '{loc}'; valid fields: {valid}")
     if err["type"] == "missing":
         return f"{where}: {loc}: required field is missing"
-    return f"{where}: {loc}: {err['msg'].lower()}, got {_short(err.get('input'))}"
+    # Only the first letter: the message may quote a regex pattern, which lowercasing would change.
+    msg = err["msg"][:1].lower() + err["msg"][1:]
+    hint = _model_hint(err.get("input"), model_names) if err["loc"] == ("model",) else ""
+    return f"{where}: {loc}: {msg}, got {_short(err.get('input'))}" + (f"; {hint}" if hint else "")
 
 
 def load_robot_file(path: Path, model_names: Iterable[str] | None = None) -> RobotSpec:
@@ -65,7 +93,7 @@ def load_robot_file(path: Path, model_names: Iterable[str] | None = None) -> Rob
     try:
         spec = RobotSpec.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(format_validation_error(str(path), exc)) from None
+        raise ConfigError(format_validation_error(str(path), exc, model_names)) from None
     problems = implausible(spec)
     if problems:
         field, why = problems[0]
@@ -73,7 +101,8 @@ def load_robot_file(path: Path, model_names: Iterable[str] | None = None) -> Rob
     if model_names is not None:
         names = sorted(model_names)
         if spec.model not in names:
-            raise UnknownNameError.of("robot model", spec.model, names, context=f"{path}: model: ")
+            raise UnknownNameError.of("robot model", spec.model, names, context=f"{path}: model: ",
+                                      hint=_model_hint(spec.model, names))
     return spec
 
 

@@ -67,6 +67,18 @@ BAD = [
      r"bad_base\.yaml: base\.pos_m: list should have at least 3 items"),
     ("missing.yaml", "name: m\nmodel: robosuite:Panda\nrepeatability_mm: 0.1\n",
      r"missing\.yaml: stiffness_n_per_m: required field is missing"),
+    # a typo'd key also leaves its field missing: the typo is what the message names
+    ("typo.yaml", GOOD.format(name="t").replace("stiffness_n_per_m", "stifness_n_per_m"),
+     r"typo\.yaml: unknown field 'stifness_n_per_m' — did you mean 'stiffness_n_per_m'\? \(valid fields: name,"),
+    ("typo_base.yaml", GOOD.format(name="t").replace("pos_m", "posm", 1),
+     r"typo_base\.yaml: unknown field 'base\.posm' — did you mean 'pos_m'\?"),
+    # the pattern is quoted as written, not lowercased
+    ("no_family.yaml", GOOD.format(name="n").replace("robosuite:Sawyer", "Sawyer"),
+     r"no_family\.yaml: model: string should match pattern '\^\[A-Za-z0-9_\\-\]\+:.*got 'Sawyer'; "
+     r"did you mean 'robosuite:Sawyer'\?$"),
+    ("model_case.yaml", GOOD.format(name="c").replace("robosuite:Sawyer", "robosuite:sawyer"),
+     r"model_case\.yaml: model: unknown robot model 'robosuite:sawyer'; available: .*; "
+     r"did you mean 'robosuite:Sawyer'\?$"),
 ]
 
 
