@@ -72,6 +72,7 @@ class AssignmentEntry(BaseModel):
     score: float | None
     individual_best: str | None
     individual_best_score: float | None
+    unassigned_reason: str | None = Field(default=None, description="why the task got no robot (null when it got one)")
 
 
 class AssignmentReport(BaseModel):

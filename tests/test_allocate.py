@@ -310,3 +310,54 @@ def test_evaluator_options_reach_the_evaluator(cli):
     bad = cli("allocate", "peg_in_hole", "-o", "cell_sise_m=1")
     assert bad.exit_code == 1 and "unknown option(s) cell_sise_m for evaluator 'aif'" in bad.stderr
     assert cli("allocate", "peg_in_hole", "-o", "bogus").exit_code == 2
+
+
+def test_the_same_task_twice_is_refused(cli):
+    result = cli("allocate", "peg_in_hole", "peg_in_hole", "--assign")
+    assert result.exit_code == 2 and result.stdout == "", result.output
+    assert result.stderr.strip() == "error: task 'peg_in_hole' is named more than once; name each task once"
+
+
+def test_a_task_left_without_a_robot_says_why(cli):
+    args = ["allocate", *TASKS, "--assign", "--robots", "panda,ur5e", "--realization", "paper"]
+    data = json.loads(cli(*args, "--json").stdout)
+    left = [e for e in data["plan"] if e["robot"] is None]
+    assert len(left) == 1 and left[0]["unassigned_reason"] == "3 tasks, 2 robots × capacity 1; pass --capacity 2"
+    assert all(e["unassigned_reason"] is None for e in data["plan"] if e["robot"] is not None)
+    out = cli(*args).stdout
+    assert f"{left[0]['task']}: unassigned — 3 tasks, 2 robots × capacity 1; pass --capacity 2" in out
+    data = json.loads(cli(*args, "--capacity", "2", "--json").stdout)
+    assert all(e["robot"] and e["unassigned_reason"] is None for e in data["plan"])
+
+
+def _assignment(feasible: list[list[bool]], robots: list[str], capacity: int):
+    """An AssignmentReport over made-up feasibility (score 1 where feasible), planned like Cell.assign."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from agile_core.assign import assign
+    from agile_core.report import AssignmentEntry, AssignmentReport
+
+    S = np.where(np.array(feasible), 1.0, np.nan)
+    plan = assign(S, capacity)
+    allocations = [SimpleNamespace(robots=[SimpleNamespace(name=n, feasible=f, score=1.0 if f else None)
+                                           for n, f in zip(robots, row)]) for row in feasible]
+    entries = [AssignmentEntry(task=f"t{i}", robot=None if j is None else robots[j], score=None,
+                               individual_best=None, individual_best_score=None)
+               for i, j in enumerate(plan.robot_of_task)]
+    return AssignmentReport.model_construct(capacity=capacity, total_score=plan.total_score, individual_total_score=0.0,
+                                            plan=entries, allocations=allocations)
+
+
+def test_unassigned_reasons_name_the_infeasible_and_the_taken_robot():
+    from agile_core.cli.allocate import with_unassigned_reasons
+
+    # two tasks only panda can do, a third nobody can: 3 tasks fit 2 robots × 2, but not on panda alone
+    res = with_unassigned_reasons(_assignment([[True, False], [True, False], [False, False]], ["panda", "ur5e"], 1),
+                                  ["panda", "ur5e"])
+    reasons = [e.unassigned_reason for e in res.plan]
+    assert sorted(reasons, key=str) == sorted([None, "panda can do it but already takes 1 task; pass --capacity 2",
+                                               "no robot can do it (see its reasons above)"], key=str), reasons
+    res = with_unassigned_reasons(_assignment([[True, True]], ["panda", "ur5e"], 1), ["panda", "ur5e"])
+    assert res.plan[0].unassigned_reason is None

@@ -121,6 +121,42 @@ def _write_outputs(runs, record: Optional[Path], plot: Optional[Path], assigned:
         typer.echo(f"plot: {plot}", err=True)
 
 
+def with_unassigned_reasons(result, robot_names: list[str]):
+    """The assignment with a reason on each task left without a robot: no robot can do it, or too few places."""
+    from math import ceil
+
+    from agile_core.assign import assign
+
+    names = list(robot_names)
+    S = np.full((len(result.allocations), len(names)), np.nan)  # (n_tasks, n_robots), as Cell.assign builds it
+    for i, rep in enumerate(result.allocations):
+        for r in rep.robots:
+            if r.feasible and r.score is not None and r.name in names:
+                S[i, names.index(r.name)] = r.score
+    n_tasks, n_robots, cap = len(result.plan), len(names), result.capacity
+    plan = list(result.plan)
+    if not any(e.robot is None for e in plan):
+        return result
+    # The smallest capacity that places every task some robot can do (more cannot place more).
+    doable = int(np.isfinite(S).any(axis=1).sum())
+    need = next((c for c in range(cap + 1, max(n_tasks, cap + 1) + 1)
+                 if sum(j is not None for j in assign(S, c).robot_of_task) == doable), None)
+    fix = f"; pass --capacity {need}" if need else ""
+    for i, e in enumerate(plan):
+        if e.robot is not None:
+            continue
+        able = [names[j] for j in np.flatnonzero(np.isfinite(S[i]))]
+        if not able:
+            why = "no robot can do it (see its reasons above)"
+        elif n_tasks > n_robots * cap and len(able) == n_robots:  # too few places anywhere
+            why = f"{n_tasks} tasks, {n_robots} robot{'s' if n_robots != 1 else ''} × capacity {cap}{fix}"
+        else:
+            why = f"{', '.join(able)} can do it but already take{'s' if len(able) == 1 else ''} {cap} " \
+                  f"task{'s' if cap != 1 else ''}{fix}"
+        plan[i] = e.model_copy(update={"unassigned_reason": why})
+    return result.model_copy(update={"plan": plan})
+
+
 def report_json(report, timings: bool) -> dict:
     """An AllocationReport or AssignmentReport as JSON data; wall-clock figures only with ``timings``.
 
@@ -174,6 +210,9 @@ def register(app: typer.Typer) -> None:
             raise UsageError(f"--capacity {capacity}: only applies to a joint assignment; add --assign, "
                              "or drop --capacity")
         capacity = 1 if capacity is None else capacity
+        twice = sorted({t for t in tasks if tasks.count(t) > 1})
+        if twice:  # one task is one allocation: a second copy would compete with itself for the robots
+            raise UsageError(f"task '{shown(twice[0])}' is named more than once; name each task once")
         _check_writable(record, ".rrd", "--record")
         _check_writable(plot, ".png", "--plot")
         if policy is not None and len(tasks) != 1:
@@ -184,7 +223,7 @@ def register(app: typer.Typer) -> None:
             runs = run_many(cell, tasks, ex, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
                             realization=realization, policy=policy, localization_mm=localization_mm)
         if assign:
-            result = cell.assign(runs, capacity)
+            result = with_unassigned_reasons(cell.assign(runs, capacity), [r.spec.name for r in cell.robots])
             _write_outputs(runs, record, plot, assigned={e.task: e.robot for e in result.plan})
             if json_out:
                 echo_json(report_json(result, timings))
@@ -198,6 +237,9 @@ def register(app: typer.Typer) -> None:
                 [[e.task, e.robot or "—", texts[2 * i], e.individual_best or "—", texts[2 * i + 1]]
                  for i, e in enumerate(result.plan)],
             )
+            for e in result.plan:
+                if e.unassigned_reason:
+                    typer.echo(f"{e.task}: unassigned — {e.unassigned_reason}")
             typer.echo(f"total score {result.total_score:.6g} (individual bests {result.individual_total_score:.6g})")
             return
         _write_outputs(runs, record, plot)
