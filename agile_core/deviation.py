@@ -84,6 +84,7 @@ OUTCOME_SEED = 20261215
 # Where in its dead band a robot's joints stick at the hold is unknown: uniform over the disk of the lateral
 # friction band F_f (maximum entropy on a bounded set), per axis a standard deviation F_f / 2.
 FRICTION_STATE_PER_BAND = 0.5
+JAM_NOTE_SHARE = 0.05  # a robot predicted to jam on this share of parts or more gets the reason in its report
 TIE_N = 1e-3  # predicted forces closer than this (N) are the same outcome (the physics check's tie)
 
 
@@ -339,6 +340,54 @@ def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_frictio
     return np.minimum(grid[at], cmd), force, np.minimum(grid[free], cmd)
 
 
+def stall_depths(fit: Fit, k_n_per_m: float, axial_friction_n: float, tilt_friction_nm: float, onset_m: float,
+                 k_rot_nm_per_rad: float, command_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`stall` at one posture for many commanded end depths (S,) in the part's true frame (a part
+    localized off along the axis moves the command's end by its error): (stall depth m, force N), each (S,).
+
+    The same balance on the same grid, solved per command by thresholds instead of per (S, G) cell: at
+    grid depth ℓ_j the push ``k (ℓ_cmd − ℓ_j) − F_a`` is spent where ``ℓ_cmd ≤ ℓ_j + F_a / k`` and stuck (from
+    the onset on) where ``ℓ_cmd ≤ h_j = ℓ_j + (resist_j + F_a) / k``; the first such j is a search in the
+    running maximum of ``h``. A command past the fit's end leaves the tip at the end (the seat takes over).
+    """
+    D = float(fit.engaged_m)
+    grid = np.linspace(0.0, D, STALL_DEPTH_CELLS)  # (G,)
+    G = len(grid)
+    cmd = np.maximum(np.asarray(command_m, dtype=float), 0.0)  # (S,)
+    F_a = float(axial_friction_n)
+    free = np.minimum(np.searchsorted(grid, cmd - F_a / k_n_per_m, side="left"), G - 1)  # (S,)
+    at = free
+    if np.isfinite(onset_m):
+        i0 = int(np.clip(np.ceil(onset_m / max(D, 1e-300) * (G - 1)), 0, G))
+        if i0 < G:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                couple = np.maximum(0.0, tilt_friction_nm - k_rot_nm_per_rad * fit.diametral_clearance_m / grid[i0:])
+                resist = np.where(grid[i0:] > 0, 2.0 * fit.friction * couple / grid[i0:], 0.0)
+            h = np.maximum.accumulate(grid[i0:] + (resist + F_a) / k_n_per_m)
+            at = np.minimum(free, i0 + np.searchsorted(h, cmd, side="left"))
+    push = k_n_per_m * (cmd - grid[np.minimum(at, G - 1)]) - F_a
+    force = np.where(at < free, np.maximum(0.0, push), 0.0)
+    return np.minimum(grid[np.minimum(at, G - 1)], cmd), force
+
+
+def success_probability(fit: Fit, k_n_per_m: float, axial_friction_n: float, tilt_friction_nm: float,
+                        onset_m: float, k_rot_nm_per_rad: float, sigma_m: float) -> float:
+    """The share of parts the robot assembles: the command's end sits ``z ~ N(0, σ²)`` deep in the true part
+    (its localization along the axis), and the tip must end within the tolerance of the assembled pose.
+
+    The stall depth is non-decreasing in the command (:func:`stall_depths`), so success is ``z ≥ z*`` and the
+    share ``Φ(−z*/σ)``; ``z*`` is located on 481 commands over ±6σ (to σ/40).
+    """
+    D, tol = float(fit.engaged_m), float(fit.success_tolerance_m)
+    z = np.linspace(-6.0, 6.0, 481) * sigma_m if sigma_m > 0 else np.zeros(1)
+    depth, _ = stall_depths(fit, k_n_per_m, axial_friction_n, tilt_friction_nm, onset_m, k_rot_nm_per_rad, D + z)
+    ok = D - depth <= tol
+    if ok.all() or not ok.any():
+        return float(ok[len(ok) // 2])
+    i = int(np.argmax(ok))
+    return float(ndtr(-0.5 * (z[i - 1] + z[i]) / sigma_m))
+
+
 NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_frictionloss_nm(), YAML without "
                     "'joint_frictionloss_nm: [...]' N·m per joint): the physical Δx counts no friction trail and no stall")
 
@@ -346,7 +395,10 @@ NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_fricti
 def jam_note(sources: dict) -> str:
     """The reason a robot is predicted to jam, in the user's units."""
     fit = sources["fit"]
-    return (f"predicted to jam {sources['stall_short_mm']:.1f} mm short of the assembled pose (tolerance "
+    share = 1.0 - sources["predicted_success"]
+    where = (f"{sources['stall_short_mm']:.1f} mm short of the assembled pose" if sources["stall_short_mm"] >
+             fit.success_tolerance_m * 1e3 else "short of the assembled pose where the part sits farther than measured")
+    return (f"predicted to jam on {share:.0%} of parts, {where} (tolerance "
             f"{fit.success_tolerance_m * 1e3:.3g} mm): it trails a tilt of {sources['tilt_rad'] * 1e3:.1f} mrad "
             f"into a fit that admits {sources['bore_tilt_rad'] * 1e3:.1f} mrad, and its joint friction "
             f"({sources['tilt_friction_nm'][-1]:.2f} N·m against the tilt) holds the peg in two-point contact; "
@@ -425,14 +477,16 @@ def physical_realization(
         seat = expected_seat_force_n(k_n_per_m, sigma, gap, axial)
         force = np.hypot(lateral, seat)  # perpendicular components
         short = fit.engaged_m - depth[-1]
+        success = success_probability(fit, k_n_per_m, float(F_a[-1]), float(tau[-1]), onset, k_rot, sigma)
         sources.update({"lateral_force_n": lateral, "axial_force_n": axial, "axial_friction_n": F_a,
+                        "stall_onset_m": onset,
                         "seat_gap_m": gap, "seat_force_n": seat,
                         "tilt_friction_nm": tau, "tilt_rad": float(tilt_rad),
                         "bore_tilt_rad": fit.diametral_clearance_m / fit.engaged_m, "fit": fit,
                         "stall_short_mm": float(short * 1e3),
                         # how far short of where it would stop without the jam the tip stays (m)
                         "stall_lag_m": np.maximum(0.0, free - depth),
-                        "predicted_success": float(short <= fit.success_tolerance_m)})
+                        "predicted_success": success})
     sources["hold_force_n"] = force
     return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources)
 
@@ -548,7 +602,7 @@ def realize_details(
                                          lateral_friction_n=forces[:, 2:].mean(axis=1))
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
-                    if r.sources["predicted_success"] < 0.5:
+                    if r.sources["predicted_success"] <= 1.0 - JAM_NOTE_SHARE:
                         r.sources["note"] = jam_note(r.sources)
             out.append(r)
             continue
@@ -631,12 +685,16 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     src = r.sources
     k = float(r.stiffness_n_per_m[-1])
     lateral = k * np.maximum(0.0, np.asarray(lateral_error_m, dtype=float) - src["radial_clearance_mm"] * 1e-3)
-    if src.get("fit") is None:
+    fit = src.get("fit")
+    if fit is None:
         return lateral
-    if src["predicted_success"] < 0.5:  # a part it does not assemble is no outcome to win with
-        return np.full_like(lateral, np.inf)
-    seat = np.maximum(src["axial_force_n"][-1], k * (np.asarray(axial_error_m, dtype=float) - src["seat_gap_m"][-1]))
-    return np.hypot(lateral, seat)
+    z = np.asarray(axial_error_m, dtype=float)
+    # The command ends z deeper in the true part: the stall balance at that command (a jam on some parts only).
+    depth, push = stall_depths(fit, k, float(src["axial_friction_n"][-1]), float(src["tilt_friction_nm"][-1]),
+                               src["stall_onset_m"], k * ROT_LEVER_M**2, fit.engaged_m + z)
+    axial = np.where(push > 0, push, k * np.maximum(0.0, z - src["seat_gap_m"][-1]))  # stuck, or on the seat
+    # A part it does not assemble is no outcome to win with (the physics: success first).
+    return np.where(fit.engaged_m - depth <= fit.success_tolerance_m, np.hypot(lateral, axial), np.inf)
 
 
 @lru_cache(maxsize=256)

@@ -42,7 +42,7 @@ def main() -> None:
             if rep.name in new and rep.score is not None:
                 s = x.sources
                 print(f"| {task} | {rep.name} | {rank[rep.name]} | {rep.score:.1f} | {rep.probability:.3f} "
-                      f"| {s.get('predicted_success', 1.0):.0f} | {s.get('stall_short_mm', 0.0):.2f} "
+                      f"| {s.get('predicted_success', 1.0):.2f} | {s.get('stall_short_mm', 0.0):.2f} "
                       f"| {s['hold_force_n'][-1]:.3f} |")
         print(f"| {task} | (chosen) | {order[0].name if order else '-'} | | | | | |")
 

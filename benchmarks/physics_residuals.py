@@ -5,8 +5,9 @@ localization error and the robot's offset it drew (common random numbers), so th
 evaluated on exactly those errors (``agile_core.deviation.hold_force_n``): the error ``e`` across the fit's
 axis plus the robot's friction trail behind the path's last motion on the wall, ``k · max(0, |e| − c_r)``, and
 in quadrature the seat's push ``max(F_ax, k (z − g))`` of a part that sits ``z`` closer along the axis than
-measured (``F_ax`` the model's stall force, ``g`` the seat gap), a predicted jam marked. Per robot it prints the medians, the ratio of the mean measured to the
-mean predicted force and the per-run Pearson r; per arm family the median ratio (a family the model
+measured (``F_ax`` the model's stall force at that command, ``g`` the seat gap), a predicted jam marked. Per
+robot it prints the measured and predicted success rates and median hold forces, the ratio of the mean
+measured to the mean predicted force and the per-run Pearson r (both over the runs both assemble); per arm family the median ratio (a family the model
 under-predicts everywhere shows a ratio above the others); and per task Kendall's τ-b of the per-run-median prediction against the physics ranking (success
 first, then median hold force) next to the τ-b of G that ``physics_validation.py`` reports.
 
@@ -73,25 +74,30 @@ def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
         trail_dir = -across / np.linalg.norm(across) if np.linalg.norm(across) > 1e-9 else np.zeros(3)  # lags behind
         pred = np.array([predicted_hold_n(r, x, axis, run.T_world_part[:3, :3], trail_dir) for x in ok])
         meas = np.array([x.hold_contact_force_n for x in ok])
-        finite = np.isfinite(pred)
-        corr = (float(np.corrcoef(pred, meas)[0, 1]) if finite.all() and np.std(pred) > 0 and np.std(meas) > 0
-                else None)
+        finite = np.isfinite(pred)  # the run's part assembled in the model
+        both = finite & np.array([x.success for x in ok])
+        corr = (float(np.corrcoef(pred[both], meas[both])[0, 1])
+                if both.sum() > 2 and np.std(pred[both]) > 0 and np.std(meas[both]) > 0 else None)
         rows.append({"robot": robot.spec.name, "family": family(robot.spec.model),
                      "stiffness_n_per_m": robot.spec.stiffness_n_per_m, "G": score.score,
                      "success_rate": float(np.mean([x.success for x in ok])),
-                     "predicted_success": bool(finite.all()),
-                     "hold_n": float(np.median(meas)), "predicted_hold_n": float(np.median(pred)),
-                     "ratio": float(meas.mean() / pred.mean()) if finite.all() and pred.mean() > 0 else None,
+                     "predicted_success": float(finite.mean()),
+                     "hold_n": float(np.median(meas)),
+                     "predicted_hold_n": float(np.median(pred[finite])) if finite.any() else None,
+                     "ratio": float(meas[both].mean() / pred[both].mean()) if both.any() and pred[both].mean() > 0
+                     else None,
                      "per_run_r": corr})
     phys = physics_ranks([{"success_rate": x["success_rate"], RANK_METRIC: x["hold_n"]} for x in rows])
-    # A predicted jam ranks behind every predicted insertion (the physics: success first).
-    pred_key = [x["predicted_hold_n"] if x["predicted_success"] else 1e6 for x in rows]
+    # Ranked as the physics is: predicted success rate first, then the median predicted hold force.
+    pred_rank = physics_ranks([{"success_rate": x["predicted_success"],
+                                RANK_METRIC: x["predicted_hold_n"] if x["predicted_hold_n"] is not None else 0.0}
+                               for x in rows])
     fam = {}
     for x in rows:
         if x["ratio"] is not None:
             fam.setdefault(x["family"], []).append(x["ratio"])
     return {"task": task_name, "rows": rows, "policy_sha256": nominal.policy_sha256[:12],
-            "tau_predicted_hold": float(kendalltau(pred_key, phys).statistic),
+            "tau_predicted_hold": float(kendalltau(pred_rank, phys).statistic),
             "tau_G": float(kendalltau([x["G"] for x in rows], phys).statistic),
             "family_ratio": {k: float(np.median(v)) for k, v in sorted(fam.items())}}
 
@@ -111,13 +117,14 @@ def main() -> None:
         d = task_residuals(task_name, args, sim)
         out.append(d)
         print(f"\n#### {task_name} — policy {d['policy_sha256']}, {args.runs} runs, seed {args.seed}\n")
-        print("| robot | k N/m | success | hold N | predicted N | ratio | per-run r |")
-        print("|---|---|---|---|---|---|---|")
+        print("| robot | k N/m | success | predicted success | hold N | predicted N | ratio | per-run r |")
+        print("|---|---|---|---|---|---|---|---|")
         for x in d["rows"]:
-            pred = f"{x['predicted_hold_n']:.3f}" if x["predicted_success"] else "jam"
+            pred = "jam" if x["predicted_hold_n"] is None else f"{x['predicted_hold_n']:.3f}"
             ratio = "-" if x["ratio"] is None else f"{x['ratio']:.2f}"
             r = "-" if x["per_run_r"] is None else f"{x['per_run_r']:+.2f}"
-            print(f"| {x['robot']} | {x['stiffness_n_per_m']:g} | {x['success_rate']:.2f} | {x['hold_n']:.3f} | "
+            print(f"| {x['robot']} | {x['stiffness_n_per_m']:g} | {x['success_rate']:.2f} | "
+                  f"{x['predicted_success']:.2f} | {x['hold_n']:.3f} | "
                   f"{pred} | {ratio} | {r} |")
         fams = ", ".join(f"{k} {v:.2f}" for k, v in d["family_ratio"].items())
         print(f"\nmeasured/predicted by family (median over its robots): {fams}; τ-b of the per-run-median prediction "

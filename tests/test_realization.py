@@ -371,3 +371,37 @@ def test_a_frictionless_arm_keeps_its_draws_and_a_friction_arm_wins_less():
     s = outcome_samples(["clean", "sticky"], [clean, sticky], "physical")
     p = best_outcome_probability(np.stack([s["clean"], s["sticky"]]), tie=1e-3)
     assert p[0] > 0.6 > 0.4 > p[1] > 0.05  # better, not certain: the sticky arm's state may also help it
+
+
+def test_stall_depths_solve_the_same_balance_as_stall_per_command():
+    """The per-draw stall (thresholds and a search) equals the per-point grid balance on random fits."""
+    from agile_core.deviation import Fit, stall, stall_depths
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        D = rng.uniform(5e-3, 25e-3)
+        cmd = rng.uniform(0.0, D, 40)
+        fit = Fit(cmd, D, rng.uniform(0.02e-3, 0.2e-3), 2e-3)
+        k, F_a, tau = rng.uniform(300, 5000), rng.uniform(0, 0.6), rng.uniform(0, 1.0)
+        onset = rng.uniform(0.5e-3, 30e-3) if rng.random() < 0.8 else np.inf
+        depth, force, _ = stall(fit, k, np.full(40, F_a), np.full(40, tau), onset, 0.0225 * k)
+        d2, f2 = stall_depths(fit, k, F_a, tau, onset, 0.0225 * k, cmd)
+        np.testing.assert_allclose(d2, depth)
+        np.testing.assert_allclose(f2, force)
+
+
+def test_a_marginal_stall_jams_on_some_parts_not_all():
+    """A part localized closer pushes the peg deeper: near the tolerance the jam is a share of parts, and that
+    share falls as the localization error's spread lets more parts sit close enough."""
+    from agile_core.deviation import ROT_LEVER_M, Fit, stall, success_probability
+
+    fit = Fit(np.array([20e-3]), 20e-3, 0.1e-3, 2e-3)
+    k, F_a, tau, onset = 1500.0, 0.3, 0.47, 8e-3
+    k_rot = k * ROT_LEVER_M**2
+    short = 20e-3 - stall(fit, k, np.array([F_a]), np.array([tau]), onset, k_rot)[0][0]
+    p = [success_probability(fit, k, F_a, tau, onset, k_rot, s) for s in (0.0, 0.1e-3, 0.3e-3, 0.6e-3)]
+    assert 2e-3 < short < 2.5e-3 and p[0] == 0.0  # at the measured pose it stops just beyond the tolerance
+    assert 0.0 < p[1] < p[2] < p[3] < 0.5, p
+    # a little more tilt friction: it stops inside the tolerance on the measured part, and jams on some others
+    q = success_probability(fit, k, F_a, 0.455, onset, k_rot, 0.3e-3)
+    assert 0.5 < q < 1.0
