@@ -2,7 +2,7 @@
 
 For every shipped task, all robots of ``robots/`` plus ``--robots-dir`` are allocated; for the robots named
 in ``--robots`` the script prints the rank of their G, G, the probability, and from the physical model's
-sources the predicted success (no stall beyond the task's tolerance), the stall's shortfall and the hold force
+sources the predicted success (the share of parts it assembles), the stall's shortfall and the hold force
 at the assembled pose (a markdown table, as in docs/physics_prereg/). Then run
 ``benchmarks/physics_validation.py`` and compare.
 

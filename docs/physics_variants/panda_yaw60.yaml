@@ -1,0 +1,12 @@
+# Physics-validation variant (added 2026-12-17, round 4: predictions in docs/physics_prereg/2026-12-17-round4.md before its first run): Panda (paper values) with its base 60 degrees further round the part
+name: panda_yaw60
+model: robosuite:Panda
+stiffness_n_per_m: 1500
+repeatability_mm: 0.1
+base:
+  pos_m: [-0.3, -0.519615, 0.0]
+  rpy_deg: [0, 0, 60]
+tool:
+  pos_m: [0.0, 0.0, 0.1]
+  rpy_deg: [0, 0, 0]
+description: Panda (paper values) with its base 60 degrees further round the part
