@@ -404,3 +404,29 @@ def test_a_given_clearance_far_from_the_measured_one_is_warned(imported):
     new_task("near", d / "block.stl", d / "pin.obj", tasks_dir=d / "tasks", clearance_mm=0.25, decomposition=FAST,
              say=lines.append)
     assert not [ln for ln in lines if ln.startswith("warning:")], lines
+
+
+def test_a_name_registered_from_another_folder_is_refused(tmp_path, cli):
+    part, peg = block_with_hole(tmp_path / "b.stl"), pin(tmp_path / "p.stl")
+    tasks = tmp_path / "tasks"
+    for extra in ([], ["--force"]):
+        result = cli("task", "new", "peg_in_hole", "--part", str(part), "--insert", str(peg), "--tasks-dir", str(tasks),
+                     *extra)
+        assert result.exit_code == 1 and result.output.count("\n") == 1, result.output
+        assert result.output.startswith("error: task name 'peg_in_hole': a task of that name is already registered "
+                                        "from ") and "choose another name, e.g. peg_in_hole_2" in result.output
+        assert not tasks.exists()
+
+
+def test_the_registered_folder_itself_is_replaced_only_with_force(imported, cli, monkeypatch, tmp_path):
+    import shutil
+
+    task, _, d = imported
+    shutil.copytree(task.data_dir, tmp_path / "tasks" / "pinhole")  # the fixture's folder stays as it is
+    monkeypatch.setenv("AGILE_TASKS_PATH", str(tmp_path / "tasks"))
+    args = ["task", "new", "pinhole", "--part", str(d / "block.stl"), "--insert", str(d / "pin.obj"),
+            "--tasks-dir", str(tmp_path / "tasks"), "--coacd-threshold", "0.2"]
+    result = cli(*args)
+    assert result.exit_code == 1 and "exists; pass --force" in result.output, result.output
+    result = cli(*args, "--force")
+    assert result.exit_code == 0, result.output

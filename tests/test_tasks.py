@@ -153,3 +153,29 @@ def test_unknown_geometry_field_names_the_geometry_fields(tmp_path):
     t = _task_copy(tmp_path, "peg_in_hole", lambda r: r["geometry"].update(chamfer_mm=1.0))
     with pytest.raises(ConfigError, match=r"unknown field 'geometry.chamfer_mm'; valid fields here: kind, peg_diameter_mm"):
         t.spec
+
+
+def _task_folder(root: Path, name: str) -> Path:
+    (root / name).mkdir(parents=True)
+    shutil.copyfile(PROJECT / "tasks" / "peg_in_hole" / "task.yaml", root / name / "task.yaml")
+    return root / name
+
+
+def test_a_task_folder_shadowed_by_an_earlier_one_is_a_warning(tmp_path, monkeypatch, cli):
+    import json
+    import os
+
+    first, second = _task_folder(tmp_path / "a", "dup"), _task_folder(tmp_path / "b", "dup")
+    monkeypatch.setenv("AGILE_TASKS_PATH", os.pathsep.join([str(first.parent), str(second.parent)]))
+    result = cli("tasks", "list", "--json")
+    assert result.exit_code == 0, result.output
+    assert (f"warning: AGILE_TASKS_PATH: task folder '{second}' is not loaded: task 'dup' is already loaded from "
+            f"'{first}'; rename one of the folders") in result.stderr
+    rows = {r["name"]: r for r in json.loads(result.stdout)}
+    assert rows["dup"]["data_dir"] == str(first)
+
+
+def test_the_shipped_tasks_folder_named_again_in_the_path_is_quiet(monkeypatch, cli):
+    monkeypatch.setenv("AGILE_TASKS_PATH", str(PROJECT / "tasks"))
+    result = cli("tasks", "list", "--json")
+    assert result.exit_code == 0 and "warning" not in result.stderr, result.stderr

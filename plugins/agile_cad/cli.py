@@ -7,6 +7,27 @@ from typing import Optional
 
 import typer
 
+from agile_core.locations import PROJECT_ROOT
+
+
+def _refuse_registered_name(name: str, target: Path) -> None:
+    """A name another folder already registers would give two tasks one name, and only one of them is loaded."""
+    from agile_core.errors import ConfigError
+    from agile_core.registry import default_registry
+
+    reg = default_registry()
+    task = reg.tasks.get(name)
+    if task is None:
+        return
+    where = getattr(task, "data_dir", None)
+    if where is not None and Path(where).resolve() == target.resolve():
+        return  # the same folder: replaced with --force, refused without it (new_task says which)
+    taken = set(reg.tasks)
+    other = next(f"{name}_{i}" for i in range(2, len(taken) + 3) if f"{name}_{i}" not in taken)
+    source = f"from {where}" if where is not None else f"by plugin '{reg.task_plugin[name]}'"
+    raise ConfigError(f"task name '{name}': a task of that name is already registered {source}; "
+                      f"choose another name, e.g. {other}")
+
 
 def register(app: typer.Typer) -> None:
     task = typer.Typer(help="Make assembly tasks from CAD files.", no_args_is_help=True)
@@ -38,6 +59,7 @@ def register(app: typer.Typer) -> None:
 
         if not 0 < coacd_threshold <= 1:
             raise ConfigError(f"--coacd-threshold {coacd_threshold:g}: must be in (0, 1]")
+        _refuse_registered_name(name, (tasks_dir if tasks_dir is not None else PROJECT_ROOT / "tasks") / name)
         target = new_task(name, part, insert, tasks_dir=tasks_dir, units=units, assembled_pose=assembled_pose,
                           axis=axis, clearance_mm=clearance_mm, force=force,
                           decomposition=Decomposition(threshold=coacd_threshold), say=typer.echo)

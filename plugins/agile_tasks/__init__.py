@@ -21,8 +21,12 @@ TASKS_ENV = "AGILE_TASKS_PATH"
 
 def task_dirs() -> list[Path]:
     roots = [PROJECT_ROOT / "tasks"] + [Path(p) for p in os.environ.get(TASKS_ENV, "").split(os.pathsep) if p]
-    out = []
+    out, seen = [], set()
     for i, root in enumerate(roots):
+        key = root.resolve()
+        if key in seen:  # tasks/ named again in the path: the same folders, not duplicates to warn about
+            continue
+        seen.add(key)
         found = sorted(d for d in root.iterdir() if (d / "task.yaml").is_file()) if root.is_dir() else []
         if i > 0 and not found:  # a folder the user named that gives no task is a mistake, not a default
             what = "does not exist" if not root.exists() else "has no task folders (<name>/task.yaml)"
@@ -43,9 +47,11 @@ def agile_register_task_kinds(register):
 def agile_register_tasks(register, kinds):
     from agile_tasks.task import AssemblyTask
 
-    seen = set()
+    first: dict[str, Path] = {}
     for d in task_dirs():
-        if d.name in seen:  # the first folder wins, like PATH
+        if d.name in first:  # the first folder wins, like PATH; say so, or edits to this one seem ignored
+            warnings.warn(AgileWarning(f"{TASKS_ENV}: task folder '{d}' is not loaded: task '{d.name}' is already loaded "
+                                       f"from '{first[d.name]}'; rename one of the folders"), stacklevel=2)
             continue
-        seen.add(d.name)
+        first[d.name] = d
         register(AssemblyTask(d, kinds))
