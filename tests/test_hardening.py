@@ -297,6 +297,16 @@ def test_assign_plot_labels_each_task_with_the_plan_robot():
         plt.close(fig)
 
 
+def test_ten_robots_get_ten_distinct_colours_and_the_first_keep_theirs():
+    import matplotlib
+
+    from agile_core.colors import COLORS
+
+    assert len(set(COLORS)) == len(COLORS) >= 10
+    tab10 = [tuple(round(255 * c) for c in rgb) for rgb in matplotlib.colormaps["tab10"].colors]
+    assert COLORS[:10] == tab10  # the first six, as plots and recordings showed them before, and four more
+
+
 def test_allocation_json_example_in_docs_is_current(cli):
     doc = json.loads(cli("allocate", "peg_in_hole", "--json").stdout)
     text = (PROJECT / "docs" / "allocation.md").read_text()
