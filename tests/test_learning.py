@@ -423,3 +423,4 @@ def test_a_member_that_raises_is_reported_not_called_missing(cli):
     reg.tasks["peg_in_hole"] = Lacking()
     r = cli("learn", "peg_in_hole", "--frames", "3000")
     assert r.exit_code == 1 and "is not learnable" in r.output and "ppo" in r.output, r.output
+    assert "data_dir" in r.output and " name" not in r.output.split("members")[1]  # annotated members too

@@ -22,7 +22,7 @@ def _learnable_members() -> list[str]:
     from agile_core.interfaces import LearnableTask
 
     return sorted({m for c in LearnableTask.__mro__ if c.__module__ == LearnableTask.__module__
-                   for m in vars(c) if not m.startswith("_")})
+                   for m in [*vars(c), *vars(c).get("__annotations__", {})] if not m.startswith("_")})
 
 
 def _task(name: str):
