@@ -123,7 +123,6 @@ def _write_outputs(runs, record: Optional[Path], plot: Optional[Path], assigned:
 
 def with_unassigned_reasons(result, robot_names: list[str]):
     """The assignment with a reason on each task left without a robot: no robot can do it, or too few places."""
-    from math import ceil
 
     from agile_core.assign import assign
 
