@@ -200,42 +200,56 @@ def tip_jacobian(J_flange: np.ndarray, r_flange_tip_world_m: np.ndarray) -> np.n
     return J
 
 
+def _task_split(J_tip: np.ndarray, M: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(M⁻¹Jᵀ (n, dof, 6), J M⁻¹ Jᵀ (n, 6, 6)): the controller's dynamically consistent split of joint and tip.
+
+    ``M`` (n, dof, dof) the joint-space inertia; None: the identity (the minimum-norm split; exact for a
+    6-dof arm, where J is square and the split does not depend on M).
+    """
+    Jt = np.swapaxes(J_tip, 1, 2)
+    MinvJt = Jt if M is None else np.linalg.solve(M, Jt)
+    return MinvJt, J_tip @ MinvJt + 1e-12 * np.eye(6)
+
+
 def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations: np.ndarray,
-                   tilts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                   tilts: np.ndarray, M: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """What joint Coulomb friction resists at the tip, per point: forces (n, k) N and torques (n, m) N·m.
 
-    J_tip (n, 6, dof), frictionloss (dof,) N·m, translations (n, k, 3) and tilt axes (n, m, 3) unit vectors.
-    For a unit tip motion ``w`` (a translation ``[u; 0]`` with the orientation held, or a rotation ``[0; u]``
-    with the tip held) the least-norm joint motion is ``J⁺ w`` and the friction it meets is
-    ``Σ_j f_j |(J⁺ w)_j|`` (virtual work).
+    J_tip (n, 6, dof), frictionloss (dof,) N·m, translations (n, k, 3) and tilt axes (n, m, 3) unit vectors,
+    M (n, dof, dof) the joint-space inertia or None. For a unit tip motion ``w`` (a translation ``[u; 0]`` with
+    the orientation held, or a rotation ``[0; u]`` with the tip held) the joints move by ``J̄ w`` (the
+    dynamically consistent inverse ``J̄ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹`` of the impedance controller, whose posture
+    spring works in the null space that split leaves) and the friction it meets is ``Σ_j f_j |(J̄ w)_j|``
+    (virtual work).
     """
     n, k = translations.shape[:2]
-    # least-norm joint motion J⁺ w = Jᵀ (J Jᵀ)⁻¹ w (J has full row rank away from singularities)
-    JJt = J_tip @ np.swapaxes(J_tip, 1, 2) + 1e-12 * np.eye(6)  # (n, 6, 6)
+    MinvJt, A = _task_split(J_tip, M)
     rhs = np.zeros((n, 6, k + tilts.shape[1]))
     rhs[:, :3, :k] = np.swapaxes(translations, 1, 2)
     rhs[:, 3:, k:] = np.swapaxes(tilts, 1, 2)
-    qdot = np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, rhs)  # (n, dof, k + m)
+    qdot = MinvJt @ np.linalg.solve(A, rhs)  # (n, dof, k + m)
     work = np.einsum("ndk,d->nk", np.abs(qdot), np.asarray(frictionloss_nm, dtype=float))
     return work[:, :k], work[:, k:]
 
 
-def friction_lag_wrench(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray) -> np.ndarray:
+def friction_lag_wrench(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray,
+                        M: np.ndarray | None = None) -> np.ndarray:
     """(n, 6) tip wrench [N; N·m] the impedance must hold against joint Coulomb friction, moving along (n, 3).
 
-    Moving the tip along ``u`` with the orientation held turns the joints by ``q̇ = J⁺ [u; 0]``; friction
-    resists each with ``f_j sign(q̇_j)``; quasi-static, the impedance balances it with the least-squares tip
-    wrench ``w = (J Jᵀ)⁻¹ J (f ⊙ sign(q̇))`` (a 7-dof arm's null-space posture takes the rest). ``K⁻¹ w`` is
-    the lag the friction leaves: along ``u`` it is the dead band ``Σ_j f_j |(J⁺ [u; 0])_j| / k`` (virtual work),
-    and its moment part is the tilt the tool trails with.
+    Moving the tip along ``u`` with the orientation held turns the joints by ``q̇ = J̄ [u; 0]``; friction
+    resists each with ``f_j sign(q̇_j)``; quasi-statically the task part of that torque is what the impedance
+    balances, ``w = J̄ᵀ (f ⊙ sign(q̇)) = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ (f ⊙ sign(q̇))`` (the controller's null-space spring
+    takes the rest, and ``J̄ᵀ`` of a null-space torque is zero). ``K⁻¹ w`` is the lag the friction leaves:
+    along ``u`` it is the dead band ``Σ_j f_j |(J̄ [u; 0])_j| / k`` (virtual work), and its moment part is the
+    tilt the tool trails with. ``M`` None: the identity (the least-squares split; exact for 6 dof).
     """
     n = len(J_tip)
-    JJt = J_tip @ np.swapaxes(J_tip, 1, 2) + 1e-12 * np.eye(6)  # (n, 6, 6)
+    MinvJt, A = _task_split(J_tip, M)
     v = np.zeros((n, 6, 1))
     v[:, :3, 0] = directions
-    qdot = np.swapaxes(J_tip, 1, 2) @ np.linalg.solve(JJt, v)  # (n, dof, 1)
+    qdot = MinvJt @ np.linalg.solve(A, v)  # (n, dof, 1)
     tau = np.asarray(frictionloss_nm, dtype=float)[None, :, None] * np.sign(qdot)
-    return np.linalg.solve(JJt, J_tip @ tau)[:, :, 0]
+    return np.linalg.solve(A, np.swapaxes(MinvJt, 1, 2) @ tau)[:, :, 0]
 
 
 @lru_cache(maxsize=1)
@@ -403,6 +417,25 @@ def jam_note(sources: dict) -> str:
             f"into a fit that admits {sources['bore_tilt_rad'] * 1e3:.1f} mrad, and its joint friction "
             f"({sources['tilt_friction_nm'][-1]:.2f} N·m against the tilt) holds the peg in two-point contact; "
             f"a stiffer setting or an arm with less joint friction inserts")
+
+
+NO_INERTIA_NOTE = ("no joint_inertia_kgm2(q) in the robot model: the friction of this redundant arm is split "
+                   "between tip and null space by the minimum-norm inverse, not its controller's inertia-weighted one")
+
+
+def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
+    """(n, dof, dof) joint-space inertia along the path from the robot model's ``joint_inertia_kgm2(q)``, or None
+    when the model has none (the documented fallback, :data:`NO_INERTIA_NOTE`); checked symmetric positive."""
+    get = getattr(robot_model, "joint_inertia_kgm2", None)
+    if not callable(get):
+        return None
+    M = np.stack([np.asarray(get(q), dtype=float) for q in q_path])
+    dof = q_path.shape[1]
+    if M.shape[1:] != (dof, dof) or not np.all(np.isfinite(M)) or not np.allclose(M, np.swapaxes(M, 1, 2), atol=1e-9):
+        raise ValueError(f"joint_inertia_kgm2(q) must give a finite symmetric ({dof}, {dof}) matrix, got {M.shape[1:]}")
+    if np.any(np.linalg.eigvalsh(M)[:, 0] <= 0):
+        raise ValueError("joint_inertia_kgm2(q) must be positive definite (the links' inertia plus the rotors')")
+    return M
 
 
 def joint_frictionloss_nm(spec, robot_model, required: bool = True) -> np.ndarray | None:
@@ -587,14 +620,15 @@ def realize_details(
                 r.sources["note"] = NO_FRICTION_NOTE
             else:
                 J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
+                M = joint_inertia_kgm2(rm, path.q)  # (n, dof, dof) or None
                 # The tip trails the command by the friction dead band along the last motion (Coulomb friction
                 # under a spring); across the fit's axis that lag is a lateral error, along it the stall's F_a.
                 move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
                 across_axis = lateral_basis(d)  # (n, 2, 3)
                 forces, torques = friction_terms(J_tip, f, np.concatenate([np.stack([move, d], axis=1), across_axis],
-                                                                          axis=1), across_axis)
+                                                                          axis=1), across_axis, M)
                 across = np.linalg.norm(move - np.sum(move * d, axis=1, keepdims=True) * d, axis=1)
-                w = friction_lag_wrench(J_tip[-1:], f, d[-1:])[0]  # going in, at the assembled posture
+                w = friction_lag_wrench(J_tip[-1:], f, d[-1:], None if M is None else M[-1:])[0]  # going in
                 moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
                 r = physical_realization(k[i], x[i], localization_m, c_r, forces[:, 0] / k[i] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
@@ -604,6 +638,8 @@ def realize_details(
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["predicted_success"] <= 1.0 - JAM_NOTE_SHARE:
                         r.sources["note"] = jam_note(r.sources)
+                if M is None and J.shape[2] > 6:
+                    r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), NO_INERTIA_NOTE) if x)
             out.append(r)
             continue
         T_ref = rm.fk(rm.q_home)

@@ -147,21 +147,23 @@ def test_near_tie_is_every_robot_within_60_to_40_of_the_chosen():
 
 def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli):
     """Panda and UR5e on the peg: the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
-    seed swaps them; the report says it cannot choose instead of presenting Panda as a confident pick."""
+    seed swaps them; the report says it cannot choose instead of presenting either as a confident pick."""
     result = cli("allocate", "peg_in_hole", "--json")
     report = json.loads(result.stdout)
     p = {r["name"]: r["probability"] for r in report["robots"]}
-    assert report["chosen"] == "panda" and report["near_tie"] == ["ur5e"], p
-    assert "iiwa" not in report["near_tie"]
+    pair = {"panda", "ur5e"}
+    assert report["chosen"] in pair and report["near_tie"] == sorted(pair - {report["chosen"]}), p
+    assert "iiwa" not in report["near_tie"] and p["iiwa"] < min(p["panda"], p["ur5e"])
     table = cli("allocate", "peg_in_hole").stdout
-    assert "peg_in_hole: chosen panda — a near-tie with ur5e" in table
-    # where the probabilities separate them (the screw: 0.83 / 0.10; Panda best in the physics too) the pick
-    # is a clear one, and
-    # so is the paper's Panda at 0.58 against UR5e's 0.33 (64 : 36)
+    assert f"peg_in_hole: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
+    # on the screw the physics' best is Panda (5 of 8 runs, 65 % of 24): the model's best too, its odds over
+    # UR5e under 3 : 2 (so still a near-tie), the iiwa far behind
+    screw = json.loads(cli("allocate", "screwing", "--json").stdout)
+    ps = {r["name"]: r["probability"] for r in screw["robots"]}
+    assert screw["chosen"] == "panda" and ps["panda"] > ps["ur5e"] > 2 * ps["iiwa"], ps
+    # where the probabilities separate them the pick is a clear one: the paper's Panda at 0.58 against 0.33
     paper = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--json").stdout)
     assert paper["chosen"] == "panda" and paper["near_tie"] == [], paper["robots"]
-    screw = json.loads(cli("allocate", "screwing", "--json").stdout)
-    assert screw["chosen"] == "panda" and screw["near_tie"] == [], screw["robots"]
 
 
 @pytest.mark.parametrize("evaluator", ["baseline", "threshold"])
@@ -260,8 +262,9 @@ def test_recording_says_a_near_tie():
 
     report = allocate("peg_in_hole")
     text = _choice_text(report)
-    panda = next(r for r in report.robots if r.name == "panda")
-    assert text.startswith("peg_in_hole: chosen panda — a near-tie with ur5e") and f"P(best)={panda.probability:.3f}" in text
+    chosen = next(r for r in report.robots if r.name == report.chosen)
+    assert text.startswith(f"peg_in_hole: chosen {report.chosen} — a near-tie with {report.near_tie[0]}")
+    assert f"P(best)={chosen.probability:.3f}" in text
 
 
 def test_policy_option_rolls_out_the_given_policy(cli):

@@ -114,3 +114,26 @@ def test_docs_robot_reference_matches_the_schema():
             assert field.description in rows[name], f"{name}: docs say {rows[name]!r}, schema says {field.description!r}"
     for model in CATALOG:
         assert f"| {model} |" in doc
+
+
+@pytest.mark.parametrize("model", sorted(CATALOG))
+def test_joint_inertia_is_the_physics_scenes_mass_matrix(model):
+    """Links by pinocchio plus robosuite's rotor armature = MuJoCo's mj_fullM of the robot robosuite builds
+    (robosuite's own model class: its robot.xml and the defaults it adds), at random postures."""
+    from agile_physics.scene import robosuite_robot
+
+    robot = RobosuiteRobot(RobotSpec(name="x", model=f"robosuite:{model}", stiffness_n_per_m=1000,
+                                     repeatability_mm=0.1))
+    spec = mujoco.MjSpec.from_string(robosuite_robot(model).get_xml())
+    for mesh in spec.meshes:  # Sawyer's head mesh: shell inertia, as the physics scene compiles it
+        mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    adr = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "robot0_" + n)] for n in robot.joint_names]
+    qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "robot0_" + n)] for n in robot.joint_names]
+    for q in _random_q(robot, np.random.default_rng(2), 5):
+        d.qpos[qadr] = q
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, M, d.qM)
+        np.testing.assert_allclose(robot.joint_inertia_kgm2(q), M[np.ix_(adr, adr)], rtol=1e-3, atol=1e-3)

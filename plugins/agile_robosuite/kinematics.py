@@ -58,6 +58,11 @@ class ArmKinematics:
         """(dof,) -> (6, dof) [linear; angular] of the flange in base axes."""
         return pin.computeFrameJacobian(self.model, self.data, np.asarray(q, dtype=float), self.frame_id, LWA).copy()
 
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """(dof,) -> (dof, dof) joint-space inertia of the links (kg·m²; CRBA fills the upper triangle)."""
+        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
+        return np.triu(M) + np.triu(M, 1).T
+
     def fk_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(dof,) -> (R_base_flange (3,3), p_base_flange (3,), J (6, dof)) in one kinematics pass."""
         J = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, LWA)

@@ -15,6 +15,7 @@ from agile_robosuite.kinematics import ArmKinematics
 from agile_robosuite.verdict import path_verdict
 
 ROBOSUITE_DEFAULT_FRICTIONLOSS_NM = 0.1  # robosuite.models.robots.RobotModel's default for joints without one
+ROBOSUITE_DEFAULT_ARMATURE_KGM2 = 5.0  # ... and its rotor armature, 5 / (i + 1) kg·m² for the i-th joint
 
 
 def _rigid_problem(T: np.ndarray) -> str:
@@ -84,6 +85,22 @@ class RobosuiteRobot:
         J = self.kin.jacobian(q)
         return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
 
+    def joint_inertia_kgm2(self, q: np.ndarray) -> np.ndarray:
+        """(dof, dof) joint-space inertia at q as robosuite simulates it: the links (pinocchio's CRBA of the
+        MJCF) plus each joint's rotor armature (its robot.xml's, else robosuite's default ``5 / (i + 1)`` kg·m²,
+        ``robot_model.py``; matches MuJoCo's ``mj_fullM`` of the physics scene to 0.01 %)."""
+        if getattr(self, "_armature", None) is None:
+            joints = self._mjcf_joints()
+            default = ROBOSUITE_DEFAULT_ARMATURE_KGM2 / (np.arange(self.dof) + 1.0)
+            self._armature = np.array([float(joints[n].get("armature", d)) if n in joints else d
+                                       for n, d in zip(self.joint_names, default)])
+        return self.kin.mass_matrix(q) + np.diag(self._armature)
+
+    def _mjcf_joints(self) -> dict:
+        import xml.etree.ElementTree as ET
+
+        return {j.get("name"): j for j in ET.parse(self.mjcf_path).iter("joint")}
+
     def joint_frictionloss_nm(self) -> np.ndarray:
         """(dof,) Coulomb friction loss per joint (N·m) as robosuite simulates it.
 
@@ -92,9 +109,7 @@ class RobosuiteRobot:
         "frictionloss", 0.1, force=False)``); read once from the MJCF.
         """
         if getattr(self, "_frictionloss", None) is None:
-            import xml.etree.ElementTree as ET
-
-            joints = {j.get("name"): j for j in ET.parse(self.mjcf_path).iter("joint")}
+            joints = self._mjcf_joints()
             self._frictionloss = np.array([float(joints[n].get("frictionloss", ROBOSUITE_DEFAULT_FRICTIONLOSS_NM))
                                            if n in joints else ROBOSUITE_DEFAULT_FRICTIONLOSS_NM
                                            for n in self.joint_names])
