@@ -1,4 +1,4 @@
-# Physics-validation variant (added 2026-12-17, round 4: predictions in docs/physics_prereg/2026-12-17-round4.md before its first run): Panda (paper values) with its base 60 degrees further round the part
+# Physics-validation variant (added 2026-12-17, round 4: predictions in docs/physics_prereg/2026-12-17-round4.md before its first run): Panda (paper values) with base yaw 60 degrees: 30 degrees round the part from the shipped Panda
 name: panda_yaw60
 model: robosuite:Panda
 stiffness_n_per_m: 1500
@@ -9,4 +9,4 @@ base:
 tool:
   pos_m: [0.0, 0.0, 0.1]
   rpy_deg: [0, 0, 0]
-description: Panda (paper values) with its base 60 degrees further round the part
+description: "Panda (paper values) with base yaw 60 degrees: 30 degrees round the part from the shipped Panda"
