@@ -34,7 +34,10 @@ The friction figures come from the robot's joint Coulomb losses ``f_j``
 :func:`friction_lag_wrench`): the robot model's ``joint_frictionloss_nm()``
 (robosuite: its MJCF, as robosuite simulates it) or the YAML's
 ``joint_frictionloss_nm``; a robot with neither gets a printed fallback reason
-(no friction term). Nothing is fitted: every figure is a catalogue value, a
+(no friction term). The friction torque is split between tip and null space as
+the impedance controller does, by the joint inertia ``M(q)`` (the robot model's
+``joint_inertia_kgm2(q)``; a redundant arm without it: the minimum-norm split
+and a printed reason). Nothing is fitted: every figure is a catalogue value, a
 cell or task setting or read from the robot model.
 
 ``configuration`` (the paper's future work): eqs. 4-6 per path point with
