@@ -19,7 +19,7 @@ from agile_core import boundary
 from agile_core.assign import assign
 from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
                                   outcome_samples, realize_details, reference_dx_m)
-from agile_core.errors import AgileError, UnknownNameError, UsageError
+from agile_core.errors import AgileError, PluginError, UnknownNameError, UsageError
 from agile_core.geometry import parse_target_pose, yaw_deg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
@@ -94,6 +94,10 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
 
 def seat_gap_m(task) -> float:
     """The task's seat gap (m), checked: >= 0, inf allowed (nothing stops the object)."""
+    if not hasattr(type(task), "seat_gap_m") and not hasattr(task, "seat_gap_m"):
+        raise PluginError(f"task '{task.name}' ({type(task).__name__}) has no seat_gap_m, which the physical Δx "
+                          f"model needs: add it to the Task (0.0 if the object rests on the part when assembled, "
+                          f"math.inf if nothing stops it; docs/plugins.md)")
     gap = float(boundary.call_plugin(f"task '{task.name}' seat_gap_m", lambda: task.seat_gap_m))
     if not gap >= 0:
         raise AgileError(f"task '{task.name}': seat_gap_m {gap!r} must be >= 0 m (0: the object rests on the part "

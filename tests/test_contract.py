@@ -150,3 +150,26 @@ def test_schema_lists_every_registered_kind(cell, cli):
     kinds = {d["properties"]["kind"]["const"] for d in schema["$defs"].values()
              if "kind" in d.get("properties", {}) and "const" in d["properties"]["kind"]}
     assert {"slot", "peg_in_hole", "screwing", "connector_insertion"} <= kinds
+
+
+def test_a_task_without_a_seat_gap_is_told_what_to_add():
+    """The physical model needs the task's seat gap; a Task plugin without it gets one line naming the member."""
+    import math
+
+    from agile_core.cell import seat_gap_m
+    from agile_core.errors import AgileError, PluginError
+
+    class Old:
+        name = "old_task"
+
+    class Through(Old):
+        seat_gap_m = math.inf
+
+    class Bad(Old):
+        seat_gap_m = -1e-3
+
+    with pytest.raises(PluginError, match=r"old_task.*no seat_gap_m.*0\.0 if the object rests.*math\.inf"):
+        seat_gap_m(Old())
+    assert seat_gap_m(Through()) == math.inf
+    with pytest.raises(AgileError, match=r"seat_gap_m -0\.001 must be >= 0"):
+        seat_gap_m(Bad())
