@@ -80,8 +80,9 @@ def test_derived_values_are_printed_and_written(imported):
     assert task.kind == "mesh" and len(task.geoms()) == len(g["part_hulls"]) + len(g["insert_hulls"])
     np.testing.assert_allclose(task.T_part_assembled[:3, 3], [0.0, 0.0, -(DEPTH_MM - 0.05) * 1e-3], atol=1e-6)
     # the pin rests on the hole's bottom at its CAD placement, a quarter clearance below the assembled pose
-    assert task.seat_gap_m == pytest.approx(0.25 * g["clearance_mm"] * 1e-3, rel=1e-3)
-    assert task.seat_gap_m == g["source"]["seat_gap_mm"] * 1e-3
+    assert g["source"]["seat_below_cad_mm"] == pytest.approx(0.0, abs=2e-3) and "seat: the part stops" in text
+    assert task.seat_gap_m == pytest.approx(0.25 * g["clearance_mm"] * 1e-3, rel=1e-3, abs=2e-6)
+    assert task.seat_gap_m == (g["source"]["seat_gap_mm"] + g["source"]["seat_below_cad_mm"]) * 1e-3
 
 
 def _collider(task):
@@ -430,3 +431,22 @@ def test_the_registered_folder_itself_is_replaced_only_with_force(imported, cli,
     assert result.exit_code == 1 and "exists; pass --force" in result.output, result.output
     result = cli(*args, "--force")
     assert result.exit_code == 0, result.output
+
+
+def test_seat_distance_is_what_stops_the_insert_further_in(tmp_path):
+    """Seated in a blind hole: 0; lifted 0.5 mm: 0.5 mm; in a through-hole: nothing stops it (inf)."""
+    from agile_cad.fit import seat_distance_m
+
+    def load(p):
+        m = trimesh.load(p)
+        m.apply_scale(1e-3)
+        return m
+
+    blind = load(block_with_hole(tmp_path / "blind.stl"))
+    through = load(block_with_hole(tmp_path / "through.stl", depth_mm=30.0))
+    tol = 0.25 * CLEARANCE_MM * 1e-3
+    down = np.array([0.0, 0.0, -1.0])
+    assert seat_distance_m(blind, load(pin(tmp_path / "seated.stl")), down, tol) == pytest.approx(0.0, abs=2e-6)
+    lifted = load(pin(tmp_path / "lifted.stl", tip_z_mm=-DEPTH_MM + 0.5))
+    assert seat_distance_m(blind, lifted, down, tol) == pytest.approx(0.5e-3, abs=5e-6)
+    assert seat_distance_m(through, load(pin(tmp_path / "thru.stl")), down, tol) == np.inf

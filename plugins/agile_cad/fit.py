@@ -45,6 +45,27 @@ class Overlap:
         return 0.0 if not vol > 0 else float(2.0 * vol / inter.surface_area())
 
 
+SEAT_SEARCH_M = 0.01  # how far past its placement the insert is pushed to find what stops it (farther: no seat)
+
+
+def seat_distance_m(part, insert, direction_in, tolerance_m: float, reach_m: float = SEAT_SEARCH_M) -> float:
+    """How far the insert moves on along ``direction_in`` (3,) from its placement before the part stops it (m).
+
+    The first travel at which it penetrates the part by more than ``tolerance_m`` (bisection to 1 % of it),
+    less that tolerance: 0 for an insert that rests on a seat (a blind hole's bottom, a head on the face);
+    ``inf`` when nothing stops it within ``reach_m`` (a through-hole).
+    """
+    d = np.asarray(direction_in, dtype=float) / np.linalg.norm(direction_in)
+    overlap = Overlap(part, insert)
+    if overlap.depth_m(d * reach_m) <= tolerance_m:
+        return float("inf")
+    lo, hi = 0.0, reach_m
+    while hi - lo > 0.01 * tolerance_m:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if overlap.depth_m(d * mid) > tolerance_m else (mid, hi)
+    return max(0.0, hi - tolerance_m)
+
+
 def penetration_m(part, insert) -> float:
     """Depth (m) of the overlap of two closed meshes (see :class:`Overlap`)."""
     return Overlap(part, insert).depth_m()

@@ -45,6 +45,8 @@ class ImportRecord(_Strict):
     assembled_pose: list[float] | None = Field(default=None, description="--assembled-pose as given (file units, degrees)")
     clearance_measured_mm: float | None = Field(default=None, description="diametral clearance measured between the meshes")
     seat_gap_mm: float = Field(default=0.0, description="the assembled pose sits this far above the CAD placement along the axis")
+    seat_below_cad_mm: float = Field(default=0.0, ge=0, description="the part stops the insert this far past its CAD "
+                                     "placement (0: it rests there; .inf: nothing stops it, a through fit)")
     step_tolerance_mm: float = Field(description="STEP tessellation tolerance (linear deflection)")
     decomposition: Decomposition
     hull_tolerance_mm: float = Field(description="how far a part hull may reach into the insert's channel (mean depth)")
@@ -91,9 +93,9 @@ def mesh_task(g: MeshGeometry, data_dir: Path) -> TaskGeometry:
             geoms.append(mesh_geom(f"{body}_hull{i}", body, path))
     for field in ("part_mesh", "insert_mesh"):
         resolve_inside(Path(data_dir) / "task.yaml", getattr(g, field), f"geometry.{field}")
-    # The CAD placement is where the insert rests on the part; `task new` puts the assembled pose seat_gap
-    # above it (a hand-written mesh task without the record: at it).
-    seat_gap_mm = g.source.seat_gap_mm if g.source is not None else 0.0
+    # `task new` puts the assembled pose seat_gap above the CAD placement and measured how much farther in the
+    # part stops the insert (a hand-written mesh task without the record: it rests at the assembled pose).
+    seat_gap_mm = g.source.seat_gap_mm + g.source.seat_below_cad_mm if g.source is not None else 0.0
     return TaskGeometry(geoms, np.array([0.0, 0.0, -g.assembled_depth_mm * 1e-3]), g.insert_length_mm * 1e-3,
                         g.clearance_mm * 1e-3, seat_gap_m=seat_gap_mm * 1e-3)
 

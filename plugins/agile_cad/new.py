@@ -35,7 +35,7 @@ from agile_core.task_file import load_task_spec
 NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
 CACHE_DIR = ".cache/coacd"  # under the tasks folder, beside the task folders
 IMPORT_CACHE_DIR = ".cache/import"  # the whole analysis, keyed by the files' bytes and the options
-ANALYSIS_VERSION = 4  # bump when the analysis changes what it derives
+ANALYSIS_VERSION = 5  # bump when the analysis changes what it derives
 CONVEX_VOLUME_RATIO = 0.995  # an insert whose volume is this close to its hull's is one convex piece
 DEFAULT_ALLOW_MM = 0.05  # penetration tolerated before the clearance is known
 KEEP_GAP = 0.8  # share of the radial gap the convex pieces must leave free (less their hull tolerance)
@@ -194,6 +194,13 @@ def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, 
     seat_gap_m = min(0.25 * clearance_mm, 0.05) * 1e-3
     cad_depth_mm = depth_mm
     depth_mm -= seat_gap_m * 1e3
+    # What stops the insert further in (a part localized too close presses it there; docs/physics.md §3a).
+    seat_below_m = fit.seat_distance_m(part_cad, insert_cad, -np.asarray(axis_cad, dtype=float),
+                                       0.25 * clearance_mm * 1e-3)
+    say(f"seat: the part stops the insert {seat_below_m * 1e3:.2f} mm past its CAD placement (derived)"
+        if np.isfinite(seat_below_m) else
+        f"seat: nothing stops the insert within {fit.SEAT_SEARCH_M * 1e3:g} mm past its CAD placement "
+        f"(a through fit: no seat force)")
 
     # 6. Convex pieces, cached beside the task folders.
     cache = tasks_dir / CACHE_DIR
@@ -266,6 +273,7 @@ def _analyse(part_file: Path, insert_file: Path, units: str, pose6, axis_given, 
         assembled_pose=None if pose6 is None else [float(a) for a in pose6],
         clearance_measured_mm=None if measured_mm is None else float(f"{measured_mm:.4g}"),
         seat_gap_mm=float(f"{seat_gap_m * 1e3:.4g}"),
+        seat_below_cad_mm=float(f"{seat_below_m * 1e3:.4g}"),
         step_tolerance_mm=step_tol_mm, decomposition=dec, hull_tolerance_mm=float(f"{hull_tol_m * 1e3:.3g}"),
         hull_penetration_mm=float(f"{pen_path * 1e3:.3g}"),
         hull_penetration_assembled_mm=float(f"{pen_assembled * 1e3:.3g}"),
