@@ -5,6 +5,7 @@ Every model forbids unknown fields so that a typo is an error, not a default.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated
 
 import numpy as np
@@ -67,7 +68,7 @@ MAX_TOOL_LENGTH_M = 1.0  # flange -> tool centre point
 def implausible(spec: RobotSpec) -> list[tuple[str, str]]:
     """[(field, problem with its likely cause)] for values no real robot of a cell has; [] if plausible."""
     out = []
-    base_m = float(np.linalg.norm(spec.base.pos_m))
+    base_m = math.hypot(*spec.base.pos_m)  # no overflow for a 1e200 typo
     if base_m > MAX_BASE_DISTANCE_M:
         out.append(("base.pos_m", f"{_vec(spec.base.pos_m)} puts the robot {base_m:.4g} m from the cell origin "
                     f"(more than {MAX_BASE_DISTANCE_M:g} m): millimetres in a metres field? "
@@ -83,7 +84,7 @@ def implausible(spec: RobotSpec) -> list[tuple[str, str]]:
     if spec.repeatability_mm > MAX_REPEATABILITY_MM:
         out.append(("repeatability_mm", f"{spec.repeatability_mm:g} mm is above {MAX_REPEATABILITY_MM:g} mm: "
                     f"micrometres in a millimetres field? {spec.repeatability_mm * 1e-3:g} if so"))
-    tool_m = float(np.linalg.norm(spec.tool.pos_m))
+    tool_m = math.hypot(*spec.tool.pos_m)
     if tool_m > MAX_TOOL_LENGTH_M:
         out.append(("tool.pos_m", f"{_vec(spec.tool.pos_m)} is a {tool_m:.4g} m long tool (more than "
                     f"{MAX_TOOL_LENGTH_M:g} m): millimetres in a metres field? "
