@@ -137,3 +137,13 @@ def test_joint_inertia_is_the_physics_scenes_mass_matrix(model):
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, M, d.qM)
         np.testing.assert_allclose(robot.joint_inertia_kgm2(q), M[np.ix_(adr, adr)], rtol=1e-3, atol=1e-3)
+
+
+def test_a_friction_figure_a_robosuite_arm_would_ignore_is_refused(tmp_path, cli):
+    """robosuite arms take their joint friction from robosuite's MJCF; a YAML figure would be silently unused."""
+    (tmp_path / "p.yaml").write_text("name: p\nmodel: robosuite:Panda\nstiffness_n_per_m: 1500\nrepeatability_mm: 0.1\n"
+                                     "joint_frictionloss_nm: [0.1, 0.2]\n")
+    result = cli("allocate", "peg_in_hole", "--robots-dir", str(tmp_path), "--robots", "p")
+    assert result.exit_code != 0
+    assert "robot 'p' (robosuite:Panda): joint_frictionloss_nm is for robot models" in result.output
+    assert "Traceback" not in result.output

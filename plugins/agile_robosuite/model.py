@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agile_core.errors import AgileError, UnknownNameError
+from agile_core.errors import AgileError, ConfigError, UnknownNameError
 from agile_core.geometry import invert, is_rigid
 from agile_core.interfaces import RobotPath
 from agile_core.robot_spec import RobotSpec
@@ -49,6 +49,11 @@ class RobosuiteRobot:
         if spec.family != "robosuite" or spec.model_name not in CATALOG:
             raise UnknownNameError.of("robosuite model", spec.model, [f"robosuite:{m}" for m in CATALOG],
                                       context=f"robot '{spec.name}': ")
+        if spec.joint_frictionloss_nm is not None:
+            # The physics check simulates robosuite's own friction; a second figure would be silently ignored.
+            raise ConfigError(f"robot '{spec.name}' ({spec.model}): joint_frictionloss_nm is for robot models that "
+                              f"do not provide their joint friction; robosuite arms read it from robosuite's MJCF "
+                              f"(as the physics simulates it): remove the field")
         self.spec = spec
         self.arm = CATALOG[spec.model_name]
         self.mjcf_path = robot_xml_path(spec.model_name, FOLDERS)
