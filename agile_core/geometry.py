@@ -70,7 +70,8 @@ def is_rigid(T, atol: float = 1e-6) -> bool:
 def yaw_deg(T) -> float:
     """Yaw (about z, degrees) of a (4, 4) or (3, 3) rotation R = Rz·Ry·Rx; inverse of parse_target_pose's yaw."""
     T = np.asarray(T, dtype=float)
-    return float(np.degrees(np.arctan2(T[1, 0], T[0, 0])))
+    # 1e-9 deg: a yaw of 720 deg comes back as 0, not as the rounding error -2.8e-14 of its matrix
+    return round(float(np.degrees(np.arctan2(T[1, 0], T[0, 0]))), 9) + 0.0
 
 
 MAX_PART_DISTANCE_M = 5.0  # a part farther from the cell origin than this is a unit mistake, not a cell

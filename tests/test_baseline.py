@@ -37,7 +37,7 @@ def test_worst_point_includes_the_realized_residual():
     c = Candidate(spec("a"), realized_path("a", nominal.positions_m + off), dx)
     s = BaselineEvaluator().evaluate(nominal, [c])[0]
     assert s.breakdown["worst_point"] == 7 and s.score == pytest.approx(0.3)
-    assert s.dx_mm == pytest.approx(0.25) and s.breakdown["max_residual_mm"] == pytest.approx(0.2)
+    assert s.dx_mm == pytest.approx(0.25) and s.breakdown["max_off_path_mm"] == pytest.approx(0.2)
     s2 = BaselineEvaluator(include_residual=False).evaluate(nominal, [c])[0]
     assert s2.breakdown["worst_point"] == 20 and s2.score == pytest.approx(0.25)
     steps = BaselineEvaluator().step_scores(nominal, [c])

@@ -4,7 +4,9 @@ The honest simpler competitor to the AIF: a robot is as good as the largest
 displacement it may make anywhere on the path, where the displacement at a
 point is the force-normalized error Δx (paper eqs. 4-6, static or
 configuration model, whatever the candidate carries) plus how far its
-realized (IK) object position lies from the nominal one. Lower is better.
+realized object position lies from the nominal one (the IK's residual and any
+stall the deviation model predicts, ``Candidate.offset_m``; ``max_off_path_mm``
+in the breakdown). Lower is better.
 """
 
 from __future__ import annotations
@@ -63,7 +65,7 @@ class BaselineEvaluator:
                         "worst_point": k,
                         "worst_displacement_mm": float(disp[k] * 1e3),
                         "max_dx_mm": float(dx.max() * 1e3),
-                        "max_residual_mm": float(resid.max() * 1e3),
+                        "max_off_path_mm": float(resid.max() * 1e3),  # IK residual and any predicted stall
                         "mean_displacement_mm": float(disp.mean() * 1e3),
                     },
                 )

@@ -179,7 +179,7 @@ class AssemblyTask:
         if not self.nominal_file.is_file():
             raise ConfigError(
                 f"{self.nominal_file}: no nominal path for task '{self.name}'; "
-                f"run `agile learn {self.name}` (writes {POLICY_FILE} and {NOMINAL_FILE})"
+                f"run `agile learn {self.name} --install` (writes {POLICY_FILE} and {NOMINAL_FILE} here)"
             )
         try:
             path = NominalPath.load(self.nominal_file)
