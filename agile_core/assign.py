@@ -9,6 +9,7 @@ many tasks (its column is repeated).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -46,3 +47,33 @@ def assign(scores: np.ndarray, capacity: int = 1) -> Plan:
             robot_of_task[r] = int(c // capacity)
             total += float(scores[r, c // capacity])
     return Plan(robot_of_task, total)
+
+
+def unassigned_reasons(scores: np.ndarray, robot_names: Sequence[str], plan: Plan, capacity: int) -> list[str | None]:
+    """Per task, why ``plan`` left it without a robot (None where it got one): no robot can do it, or too few places.
+
+    ``scores`` (n_tasks, n_robots) as given to :func:`assign`; the fix named is the smallest capacity that places
+    every task some robot can do (more cannot place more).
+    """
+    S = np.asarray(scores, dtype=float)
+    names = list(robot_names)
+    n_tasks, n_robots = S.shape
+    if all(j is not None for j in plan.robot_of_task):
+        return [None] * n_tasks
+    doable = int(np.isfinite(S).any(axis=1).sum())
+    need = next((c for c in range(capacity + 1, max(n_tasks, capacity + 1) + 1)
+                 if sum(j is not None for j in assign(S, c).robot_of_task) == doable), None)
+    fix = f"; pass --capacity {need}" if need else ""
+    out: list[str | None] = []
+    for i, j in enumerate(plan.robot_of_task):
+        able = [names[k] for k in np.flatnonzero(np.isfinite(S[i]))]
+        if j is not None:
+            out.append(None)
+        elif not able:
+            out.append("no robot can do it (see its reasons above)")
+        elif n_tasks > n_robots * capacity and len(able) == n_robots:  # too few places anywhere
+            out.append(f"{n_tasks} tasks, {n_robots} robot{'s' if n_robots != 1 else ''} × capacity {capacity}{fix}")
+        else:
+            out.append(f"{', '.join(able)} can do it but already take{'s' if len(able) == 1 else ''} {capacity} "
+                       f"task{'s' if capacity != 1 else ''}{fix}")
+    return out

@@ -16,7 +16,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from agile_core import boundary
-from agile_core.assign import assign
+from agile_core.assign import assign, unassigned_reasons
 from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
                                   outcome_samples, realize_details, reference_dx_m)
 from agile_core.errors import AgileError, PluginError, UnknownNameError, UsageError
@@ -276,6 +276,7 @@ class Cell:
                 if rep.feasible and rep.score is not None:
                     S[i, names.index(rep.name)] = rep.score
         plan = assign(S, capacity)
+        why = unassigned_reasons(S, names, plan, capacity)
         entries = []
         individual_total = 0.0
         for i, run in enumerate(runs):
@@ -290,6 +291,7 @@ class Cell:
                     score=None if j is None else float(S[i, j]),
                     individual_best=best,
                     individual_best_score=None if best_score is None else float(best_score),
+                    unassigned_reason=why[i],
                 )
             )
         return AssignmentReport(

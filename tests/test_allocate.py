@@ -333,34 +333,17 @@ def test_a_task_left_without_a_robot_says_why(cli):
     assert all(e["robot"] and e["unassigned_reason"] is None for e in data["plan"])
 
 
-def _assignment(feasible: list[list[bool]], robots: list[str], capacity: int):
-    """An AssignmentReport over made-up feasibility (score 1 where feasible), planned like Cell.assign."""
-    from types import SimpleNamespace
-
+def test_unassigned_reasons_name_the_infeasible_and_the_taken_robot():
     import numpy as np
 
-    from agile_core.assign import assign
-    from agile_core.report import AssignmentEntry, AssignmentReport
+    from agile_core.assign import assign, unassigned_reasons
 
-    S = np.where(np.array(feasible), 1.0, np.nan)
-    plan = assign(S, capacity)
-    allocations = [SimpleNamespace(robots=[SimpleNamespace(name=n, feasible=f, score=1.0 if f else None)
-                                           for n, f in zip(robots, row)]) for row in feasible]
-    entries = [AssignmentEntry(task=f"t{i}", robot=None if j is None else robots[j], score=None,
-                               individual_best=None, individual_best_score=None)
-               for i, j in enumerate(plan.robot_of_task)]
-    return AssignmentReport.model_construct(capacity=capacity, total_score=plan.total_score, individual_total_score=0.0,
-                                            plan=entries, allocations=allocations)
-
-
-def test_unassigned_reasons_name_the_infeasible_and_the_taken_robot():
-    from agile_core.cli.allocate import with_unassigned_reasons
+    def reasons(feasible, robots, capacity):
+        S = np.where(np.array(feasible), 1.0, np.nan)  # score 1 where feasible
+        return unassigned_reasons(S, robots, assign(S, capacity), capacity)
 
     # two tasks only panda can do, a third nobody can: 3 tasks fit 2 robots × 2, but not on panda alone
-    res = with_unassigned_reasons(_assignment([[True, False], [True, False], [False, False]], ["panda", "ur5e"], 1),
-                                  ["panda", "ur5e"])
-    reasons = [e.unassigned_reason for e in res.plan]
-    assert sorted(reasons, key=str) == sorted([None, "panda can do it but already takes 1 task; pass --capacity 2",
-                                               "no robot can do it (see its reasons above)"], key=str), reasons
-    res = with_unassigned_reasons(_assignment([[True, True]], ["panda", "ur5e"], 1), ["panda", "ur5e"])
-    assert res.plan[0].unassigned_reason is None
+    got = reasons([[True, False], [True, False], [False, False]], ["panda", "ur5e"], 1)
+    assert sorted(got, key=str) == sorted([None, "panda can do it but already takes 1 task; pass --capacity 2",
+                                           "no robot can do it (see its reasons above)"], key=str), got
+    assert reasons([[True, True]], ["panda", "ur5e"], 1) == [None]

@@ -121,41 +121,6 @@ def _write_outputs(runs, record: Optional[Path], plot: Optional[Path], assigned:
         typer.echo(f"plot: {plot}", err=True)
 
 
-def with_unassigned_reasons(result, robot_names: list[str]):
-    """The assignment with a reason on each task left without a robot: no robot can do it, or too few places."""
-
-    from agile_core.assign import assign
-
-    names = list(robot_names)
-    S = np.full((len(result.allocations), len(names)), np.nan)  # (n_tasks, n_robots), as Cell.assign builds it
-    for i, rep in enumerate(result.allocations):
-        for r in rep.robots:
-            if r.feasible and r.score is not None and r.name in names:
-                S[i, names.index(r.name)] = r.score
-    n_tasks, n_robots, cap = len(result.plan), len(names), result.capacity
-    plan = list(result.plan)
-    if not any(e.robot is None for e in plan):
-        return result
-    # The smallest capacity that places every task some robot can do (more cannot place more).
-    doable = int(np.isfinite(S).any(axis=1).sum())
-    need = next((c for c in range(cap + 1, max(n_tasks, cap + 1) + 1)
-                 if sum(j is not None for j in assign(S, c).robot_of_task) == doable), None)
-    fix = f"; pass --capacity {need}" if need else ""
-    for i, e in enumerate(plan):
-        if e.robot is not None:
-            continue
-        able = [names[j] for j in np.flatnonzero(np.isfinite(S[i]))]
-        if not able:
-            why = "no robot can do it (see its reasons above)"
-        elif n_tasks > n_robots * cap and len(able) == n_robots:  # too few places anywhere
-            why = f"{n_tasks} tasks, {n_robots} robot{'s' if n_robots != 1 else ''} × capacity {cap}{fix}"
-        else:
-            why = f"{', '.join(able)} can do it but already take{'s' if len(able) == 1 else ''} {cap} " \
-                  f"task{'s' if cap != 1 else ''}{fix}"
-        plan[i] = e.model_copy(update={"unassigned_reason": why})
-    return result.model_copy(update={"plan": plan})
-
-
 def report_json(report, timings: bool) -> dict:
     """An AllocationReport or AssignmentReport as JSON data; wall-clock figures only with ``timings``.
 
@@ -222,7 +187,7 @@ def register(app: typer.Typer) -> None:
             runs = run_many(cell, tasks, ex, evaluator=evaluator, evaluator_options=options, target_pose=target_pose,
                             realization=realization, policy=policy, localization_mm=localization_mm)
         if assign:
-            result = with_unassigned_reasons(cell.assign(runs, capacity), [r.spec.name for r in cell.robots])
+            result = cell.assign(runs, capacity)
             _write_outputs(runs, record, plot, assigned={e.task: e.robot for e in result.plan})
             if json_out:
                 echo_json(report_json(result, timings))
