@@ -322,6 +322,18 @@ class Fit:
         return 2.0 * self.radial_clearance_m
 
 
+def _onset_index(onset_m: float, D: float, G: int) -> int:
+    """First of the G stall-grid depths (0 … D) at or past the two-point contact's onset (G: none)."""
+    return int(np.clip(np.ceil(onset_m / max(D, 1e-300) * (G - 1)), 0, G)) if np.isfinite(onset_m) else G
+
+
+def _two_point_resistance(fit: Fit, tilt_friction_nm, k_rot_nm_per_rad: float, depth_m: np.ndarray) -> np.ndarray:
+    """``2 μ (τ_f − k_r c / ℓ)⁺ / ℓ`` (N): the wall friction of two-point contact at depths ℓ (0 at ℓ = 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        couple = np.maximum(0.0, tilt_friction_nm - k_rot_nm_per_rad * fit.diametral_clearance_m / depth_m)
+        return np.where(depth_m > 0, 2.0 * fit.friction * couple / depth_m, 0.0)
+
+
 def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_friction_nm: np.ndarray,
           onset_m: float, k_rot_nm_per_rad: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quasi-static stall of a compliantly held peg (Whitney's two-point contact), per point (n,):
@@ -341,18 +353,15 @@ def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_frictio
     F_a = np.asarray(axial_friction_n, dtype=float)[:, None]  # (n, 1)
     tau = np.asarray(tilt_friction_nm, dtype=float)[:, None]
     push = k_n_per_m * (cmd[:, None] - grid[None]) - F_a  # (n, G)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        couple = np.maximum(0.0, tau - k_rot_nm_per_rad * fit.diametral_clearance_m / grid[None])  # (n, G)
-        resist = np.where(grid[None] > 0, 2.0 * fit.friction * couple / grid[None], 0.0)
+    resist = _two_point_resistance(fit, tau, k_rot_nm_per_rad, grid[None])  # (n, G)
     G = len(grid)
     idx = np.arange(G)
     free = np.where(push <= 0, idx, G - 1).min(axis=1)  # (n,) the free dead band (or the end of the fit)
     at = free
-    if np.isfinite(onset_m):
-        i0 = int(np.clip(np.ceil(onset_m / max(D, 1e-300) * (G - 1)), 0, G))
-        if i0 < G:  # the first stuck depth from the onset on
-            stuck = np.where((push <= resist) & (idx[None] >= i0), idx, G)  # (n, G)
-            at = np.minimum(free, stuck.min(axis=1))
+    i0 = _onset_index(onset_m, D, G)
+    if i0 < G:  # the first stuck depth from the onset on
+        stuck = np.where((push <= resist) & (idx[None] >= i0), idx, G)  # (n, G)
+        at = np.minimum(free, stuck.min(axis=1))
     force = np.where(at < free, np.maximum(0.0, push[np.arange(len(cmd)), at]), 0.0)
     return np.minimum(grid[at], cmd), force, np.minimum(grid[free], cmd)
 
@@ -374,14 +383,11 @@ def stall_depths(fit: Fit, k_n_per_m: float, axial_friction_n: float, tilt_frict
     F_a = float(axial_friction_n)
     free = np.minimum(np.searchsorted(grid, cmd - F_a / k_n_per_m, side="left"), G - 1)  # (S,)
     at = free
-    if np.isfinite(onset_m):
-        i0 = int(np.clip(np.ceil(onset_m / max(D, 1e-300) * (G - 1)), 0, G))
-        if i0 < G:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                couple = np.maximum(0.0, tilt_friction_nm - k_rot_nm_per_rad * fit.diametral_clearance_m / grid[i0:])
-                resist = np.where(grid[i0:] > 0, 2.0 * fit.friction * couple / grid[i0:], 0.0)
-            h = np.maximum.accumulate(grid[i0:] + (resist + F_a) / k_n_per_m)
-            at = np.minimum(free, i0 + np.searchsorted(h, cmd, side="left"))
+    i0 = _onset_index(onset_m, D, G)
+    if i0 < G:
+        resist = _two_point_resistance(fit, tilt_friction_nm, k_rot_nm_per_rad, grid[i0:])
+        h = np.maximum.accumulate(grid[i0:] + (resist + F_a) / k_n_per_m)
+        at = np.minimum(free, i0 + np.searchsorted(h, cmd, side="left"))
     push = k_n_per_m * (cmd - grid[np.minimum(at, G - 1)]) - F_a
     force = np.where(at < free, np.maximum(0.0, push), 0.0)
     return np.minimum(grid[np.minimum(at, G - 1)], cmd), force
@@ -738,8 +744,8 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
 
 @lru_cache(maxsize=256)
 def _unit_rayleigh(name: str) -> np.ndarray:
-    """(S,) |z| of one robot's own 2-D standard normal draws (read-only, cached per name)."""
-    r = np.linalg.norm(_robot_rng(name).standard_normal((N_OUTCOME_SAMPLES, 2)), axis=1)
+    """(S,) |z| of one robot's own draws across the axis (:func:`_own_draws`; read-only, cached per name)."""
+    r = np.linalg.norm(_own_draws(name, N_OUTCOME_SAMPLES)[:, :2], axis=1)
     r.flags.writeable = False
     return r
 
