@@ -17,9 +17,10 @@ import numpy as np
 
 from agile_core import boundary
 from agile_core.assign import assign, unassigned_reasons
-from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS,
+from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS, LateralRegion,
                                   outcome_samples, realize_details, reference_dx_m)
 from agile_core.errors import AgileError, PluginError, UnknownNameError, UsageError
+from agile_core.free_region import lateral_region
 from agile_core.geometry import parse_target_pose, yaw_deg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
@@ -87,9 +88,25 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
         return None
     T_pa = np.asarray(boundary.call_plugin(f"task '{task.name}' T_part_assembled", lambda: task.T_part_assembled))
     tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
+    R_world_part = np.asarray(T_world_part, dtype=float)[:3, :3]
     return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
                radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
-               axis_world=-np.asarray(T_world_part, dtype=float)[:3, 2], seat_gap_m=seat_gap_m(task))
+               axis_world=-R_world_part[:, 2], seat_gap_m=seat_gap_m(task),
+               region=fit_region(task, clearance_m), lateral_axes_world=R_world_part[:, :2].T.copy())
+
+
+def fit_region(task, clearance_m: float) -> LateralRegion | None:
+    """The fit's measured lateral free region at the hold (:mod:`agile_core.free_region`), None when it is round.
+
+    A round fit (a bore, or one of 8 or more facets) keeps the disk of half the task's clearance.
+    """
+    if not (np.isfinite(clearance_m) and clearance_m > 0):
+        return None
+    geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
+    T_pa = np.asarray(boundary.call_plugin(f"task '{task.name}' T_part_assembled", lambda: task.T_part_assembled))
+    tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
+    region = lateral_region(task.name, geoms, T_pa, clearance_m, tol)
+    return None if region.round_radius_m() is not None else region
 
 
 def seat_gap_m(task) -> float:

@@ -272,6 +272,15 @@ def _polar_normal_2d() -> tuple[np.ndarray, np.ndarray]:
     return z, weights
 
 
+@lru_cache(maxsize=1)
+def _hermite_normal() -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Hermite rule for a 1-D standard normal: ((24,) nodes, (24,) weights summing to 1), read-only."""
+    z, w = np.polynomial.hermite_e.hermegauss(24)
+    w = w / w.sum()
+    z.flags.writeable = w.flags.writeable = False
+    return z, w
+
+
 def expected_interference_offset_m(offset_m, sigma_m, radial_clearance_m) -> np.ndarray:
     """``E[max(0, |μ + e| − c)]`` for ``e ~ N(0, σ² I₂)`` and a lateral offset ``μ`` of length ``offset_m`` (n,).
 
@@ -306,6 +315,73 @@ def expected_seat_force_n(k_n_per_m: float, sigma_m: float, gap_m, push_n=0.0) -
 
 
 @dataclass(frozen=True)
+class LateralRegion:
+    """Where the part lets the object be across the fit's axis, per height above its assembled pose.
+
+    ``support_m[j, k]`` is the support function of the free region at height ``heights_m[j]`` along the unit
+    normal ``normals[k]`` (part frame x, y): ``max n_k · p`` over the free offsets ``p`` of the object from its
+    assembled position (``-inf``: nothing is free at that height). Measured in the task's collision geometry
+    (:mod:`agile_core.free_region`). The wall holds a tip commanded at ``p`` back by ``k · d(p)`` with ``d`` the
+    distance to the region's convex hull, ``max_k (n_k · p − support_k)⁺`` (exact at a face, within
+    ``1 − cos(π/N)`` of it at a corner).
+    """
+
+    heights_m: np.ndarray  # (H,) 0 … the task's success tolerance
+    normals: np.ndarray  # (N, 2)
+    support_m: np.ndarray  # (H, N)
+
+    @classmethod
+    def from_rays(cls, heights_m, directions, start_m, end_m) -> "LateralRegion":
+        """From rays: along ``directions`` (N, 2) the object is free from ``start_m`` to ``end_m`` (H, N) m
+        (nan: nowhere on that ray; ``end_m`` inf: to the probe's reach); the normals are the directions."""
+        u = np.asarray(directions, dtype=float)
+        proj = u @ u.T  # (rays, normals)
+        a = np.asarray(start_m, dtype=float)[:, :, None]  # (H, rays, 1)
+        b = np.asarray(end_m, dtype=float)[:, :, None]
+        with np.errstate(invalid="ignore"):
+            far = np.where(np.isinf(b), np.where(proj[None] > 1e-9, np.inf, a * proj[None]), b * proj[None])
+            near = a * proj[None]
+            s = np.where(np.isnan(a), -np.inf, np.maximum(near, far)).max(axis=1)  # (H, normals)
+        return cls(np.asarray(heights_m, dtype=float), u, s)
+
+    def round_radius_m(self, rel: float = 0.1) -> float | None:
+        """Its radius when it is the same disk at every height, else None; within ``rel``: a bore of 8 or more
+        facets (an octagon's corners are 8 % farther than its faces) counts as round."""
+        s = self.support_m
+        if not np.all(np.isfinite(s)) or s.min() <= 0:
+            return None
+        return float(s.min()) if s.max() <= (1.0 + rel) * s.min() else None
+
+    def _rows(self, heights_m) -> np.ndarray:
+        """Per height, the row of the first probed height at or above it that has room (else the last that has)."""
+        ok = np.isfinite(self.support_m).any(axis=1)
+        j = np.clip(np.searchsorted(self.heights_m, np.asarray(heights_m, dtype=float) - 1e-12), 0,
+                    len(self.heights_m) - 1)
+        rows = np.flatnonzero(ok)
+        if len(rows) == 0:
+            raise ValueError("the lateral region has no free offset at any height: the object cannot be assembled")
+        up = np.searchsorted(rows, j)
+        return np.where(up < len(rows), rows[np.minimum(up, len(rows) - 1)], rows[-1])
+
+    def interference_m(self, offset_m: np.ndarray, heights_m) -> np.ndarray:
+        """(S,) distance (m) of (S, 2) offsets to the region at (S,) heights (0 inside)."""
+        p = np.asarray(offset_m, dtype=float)
+        s = self.support_m[self._rows(np.broadcast_to(heights_m, p.shape[:1]))]  # (S, N)
+        return np.maximum(0.0, (p @ self.normals.T - s).max(axis=1))
+
+    def mean_interference_m(self, mu_m: np.ndarray, sigma_m: float, heights_m, weights) -> float:
+        """``E[d(μ + e, h)]`` for ``e ~ N(0, σ² I₂)`` (:func:`_polar_normal_2d`) and heights ``h`` with ``weights``."""
+        z, w = _polar_normal_2d()
+        p = np.asarray(mu_m, dtype=float)[None] + float(sigma_m) * z  # (K, 2)
+        rows = self._rows(heights_m)
+        total = 0.0
+        for row in np.unique(rows):
+            d = np.maximum(0.0, (p @ self.normals.T - self.support_m[row]).max(axis=1)) @ w
+            total += float(np.sum(np.asarray(weights, dtype=float)[rows == row])) * float(d)
+        return total
+
+
+@dataclass(frozen=True)
 class Fit:
     """The fit a path goes into: how deep each commanded point is in it and what it allows (SI units)."""
 
@@ -316,6 +392,10 @@ class Fit:
     axis_world: np.ndarray | None = None  # (3,) unit direction into the part (world); None: the path's own motion
     friction: float = CONTACT_FRICTION  # μ of object on part
     seat_gap_m: float = 0.0  # along the axis, from the assembled pose to where the part stops the object (inf: nothing)
+    # Where the object can be across the axis at the hold (None: a disk of radius radial_clearance_m), in the
+    # frame of lateral_axes_world (2, 3): the part's x and y in the world.
+    region: LateralRegion | None = None
+    lateral_axes_world: np.ndarray | None = None
 
     @property
     def diametral_clearance_m(self) -> float:
@@ -493,7 +573,10 @@ def physical_realization(
     friction force that resists moving the tip across the axis (its dead band: where in it the joints stick
     is unknown, :data:`FRICTION_STATE_PER_BAND`).
     """
-    trail = np.asarray(trail_m, dtype=float)
+    trail_xy = np.asarray(trail_m, dtype=float)
+    if trail_xy.ndim == 1:  # lengths only (a round fit: the direction does not matter)
+        trail_xy = np.column_stack([trail_xy, np.zeros(len(trail_xy))])
+    trail = np.linalg.norm(trail_xy, axis=1)  # (n,)
     n = len(trail)
     s_rep = float(sigma_from_repeatability_m(repeatability_m))
     sigma = float(np.hypot(localization_m, s_rep))
@@ -503,7 +586,7 @@ def physical_realization(
     interference = expected_interference_offset_m(trail, sigma_lat, radial_clearance_m)
     lateral = k_n_per_m * interference
     sources = {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
-               "trail_mm": trail * 1e3, "lateral_sigma_mm": sigma_lat * 1e3, "friction_band_n": F_f,
+               "trail_mm": trail * 1e3, "trail_xy_mm": trail_xy * 1e3, "lateral_sigma_mm": sigma_lat * 1e3, "friction_band_n": F_f,
                "radial_clearance_mm": radial_clearance_m * 1e3, "lateral_force_n": lateral}
     force = lateral
     if fit is not None:
@@ -514,6 +597,15 @@ def physical_realization(
         onset = fit.diametral_clearance_m / tilt_rad if tilt_rad > 0 else np.inf
         depth, axial, free = stall(fit, k_n_per_m, F_a, tau, onset, k_rot)  # (n,) each
         lateral = np.where(np.asarray(fit.depth_m, dtype=float) > 0, lateral, 0.0)  # no contact above the mouth
+        if fit.region is not None and fit.depth_m[-1] > 0:
+            # At the hold, the measured free region at the height the part holds the tip (its error along
+            # the axis moves the command's end; friction or a stall may stop the tip short of it).
+            zn, zw = _hermite_normal()
+            depth_z, _ = stall_depths(fit, k_n_per_m, float(F_a[-1]), float(tau[-1]), onset, k_rot,
+                                      fit.engaged_m + sigma * zn)
+            lateral = lateral.copy()
+            lateral[-1] = k_n_per_m * fit.region.mean_interference_m(trail_xy[-1], float(sigma_lat[-1]),
+                                                                     fit.engaged_m - depth_z, zw)
         # The part's error along the axis: a part that sits closer than measured meets the object early.
         gap = fit.engaged_m + fit.seat_gap_m - np.clip(np.asarray(fit.depth_m, dtype=float), 0.0, fit.engaged_m)
         seat = expected_seat_force_n(k_n_per_m, sigma, gap, axial)
@@ -539,7 +631,8 @@ def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0, 
 
     ``paper``: ``c`` (eqs. 4-6 with ``k = k_ref``); ``physical``: its hold force at the assembled pose over
     ``k_ref``: on the wall ``E[max(0, |e| − c/2)]`` with ``σ = hypot(σ_loc, c / RP_PER_SIGMA)``, in quadrature
-    with the seat's ``E[max(0, z − g)]`` for the task's seat gap ``g`` (inf: no seat); ``configuration``:
+    with the seat's ``E[max(0, z − g)]`` for the task's seat gap ``g`` (inf: no seat) -- in the round fit of
+    the path, also where the hold has a measured region (``Fit.region``); ``configuration``:
     ``c + σ_loc`` (its error at the home posture plus the cell's). What ``threshold`` compares robots with by
     default.
     """
@@ -636,10 +729,15 @@ def realize_details(
                 across_axis = lateral_basis(d)  # (n, 2, 3)
                 forces, torques = friction_terms(J_tip, f, np.concatenate([np.stack([move, d], axis=1), across_axis],
                                                                           axis=1), across_axis, M)
-                across = np.linalg.norm(move - np.sum(move * d, axis=1, keepdims=True) * d, axis=1)
+                # The lag is behind the motion; across the axis, in the fit's lateral frame (part x, y).
+                move_across = move - np.sum(move * d, axis=1, keepdims=True) * d  # (n, 3)
+                if fit is not None and fit.lateral_axes_world is not None:
+                    across = move_across @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
+                else:
+                    across = np.einsum("nj,nij->ni", move_across, across_axis)
                 w = friction_lag_wrench(J_tip[-1:], f, d[-1:], None if M is None else M[-1:])[0]  # going in
                 moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
-                r = physical_realization(k[i], x[i], localization_m, c_r, forces[:, 0] / k[i] * across, k_ref,
+                r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
                                          tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2),
                                          lateral_friction_n=forces[:, 2:].mean(axis=1))
@@ -722,21 +820,27 @@ def _friction_states(name: str, n_samples: int) -> np.ndarray:
 def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.ndarray) -> np.ndarray:
     """The ``physical`` model's hold force (N) at the assembled pose for given part errors, (S,) each.
 
-    ``lateral_error_m``: length of the tip's error across the fit's axis (part error, repeatability offset and
-    friction trail); ``axial_error_m``: how much closer than measured the part sits along the axis. Wall:
-    ``k · max(0, |e| − c_r)``; seat: the stall's push or the spring's push on a part met early, the larger
-    (:func:`expected_seat_force_n` is its mean); perpendicular, so in quadrature. ``inf``: a predicted jam.
+    ``lateral_error_m`` (S, 2): the tip's error across the fit's axis (part error, repeatability offset and
+    friction trail) in the fit's lateral frame (``Fit.lateral_axes_world``); ``axial_error_m`` (S,): how much
+    closer than measured the part sits along the axis. Wall: ``k · d`` with ``d`` the distance to where the
+    part lets the object be at the height the tip stops at (``Fit.region``; a round fit: ``max(0, |e| − c_r)``);
+    seat: the stall's push or the spring's push on a part met early, the larger (:func:`expected_seat_force_n`
+    is its mean); perpendicular, so in quadrature. ``inf``: a predicted jam.
     """
     src = r.sources
     k = float(r.stiffness_n_per_m[-1])
-    lateral = k * np.maximum(0.0, np.asarray(lateral_error_m, dtype=float) - src["radial_clearance_mm"] * 1e-3)
+    e = np.asarray(lateral_error_m, dtype=float)
     fit = src.get("fit")
     if fit is None:
-        return lateral
+        return k * np.maximum(0.0, np.linalg.norm(e, axis=1) - src["radial_clearance_mm"] * 1e-3)
     z = np.asarray(axial_error_m, dtype=float)
     # The command ends z deeper in the true part: the stall balance at that command (a jam on some parts only).
     depth, push = stall_depths(fit, k, float(src["axial_friction_n"][-1]), float(src["tilt_friction_nm"][-1]),
                                src["stall_onset_m"], k * ROT_LEVER_M**2, fit.engaged_m + z)
+    if fit.region is None:
+        lateral = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - src["radial_clearance_mm"] * 1e-3)
+    else:
+        lateral = k * fit.region.interference_m(e, fit.engaged_m - depth)
     axial = np.where(push > 0, push, k * np.maximum(0.0, z - src["seat_gap_m"][-1]))  # stuck, or on the seat
     # A part it does not assemble is no outcome to win with (the physics: success first).
     return np.where(fit.engaged_m - depth <= fit.success_tolerance_m, np.hypot(lateral, axial), np.inf)
@@ -774,8 +878,7 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
             # The friction lag trails the last motion, the same path for every robot: one shared direction.
             # Where the joints stick in their dead band: a lateral offset F_f / k at most.
             stick = src["friction_band_n"][-1] / float(r.stiffness_n_per_m[-1]) * _friction_states(name, n_samples)
-            lateral = np.linalg.norm(e[:, :2] + stick + np.array([src["trail_mm"][-1] * 1e-3, 0.0]), axis=1)
-            out[name] = hold_force_n(r, lateral, e[:, 2])
+            out[name] = hold_force_n(r, e[:, :2] + stick + src["trail_xy_mm"][-1] * 1e-3, e[:, 2])
         else:
             F = float(r.stiffness_n_per_m[-1] * r.error_m[-1])
             out[name] = F * np.linalg.norm(own[:, :2], axis=1)

@@ -25,7 +25,7 @@ from timing import median_time  # noqa: E402
 
 from agile_cad.kind import Kind  # noqa: E402
 from agile_cad.new import new_task  # noqa: E402
-from agile_learning.collision import BatchCollider  # noqa: E402
+from agile_core.collision import BatchCollider  # noqa: E402
 from agile_tasks.task import AssemblyTask  # noqa: E402
 
 TARGET_TRIANGLES = 20_000

@@ -1,6 +1,6 @@
 """Throughput of the kinematic env: batched MuJoCo collision checks vs one check per pose.
 
-Ours: :class:`agile_learning.collision.BatchCollider` (256 copies of the
+Ours: :class:`agile_core.collision.BatchCollider` (256 copies of the
 scene in one MjModel, one ``mj_kinematics`` + ``mj_collision`` per batch).
 Peer: the straightforward loop, one single-scene MjData per pose (set qpos,
 ``mj_kinematics``, ``mj_collision``, read the contacts). Both check the same
@@ -24,11 +24,11 @@ import mujoco
 import numpy as np
 import torch
 
-from agile_learning.collision import BatchCollider
+from agile_core.collision import BatchCollider
 from agile_learning.env import AssemblyEnv
 from agile_learning.kinematic import KinematicBatch
 from agile_learning.ppo import build_modules
-from agile_learning.scene import scene_xml
+from agile_core.task_scene import scene_xml
 from agile_tasks.task import AssemblyTask
 from timing import timed
 

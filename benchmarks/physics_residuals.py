@@ -35,18 +35,18 @@ sys.path.insert(0, str(ROOT / "plugins"))
 from physics_validation import VARIANTS, CachedSimulator  # noqa: E402
 
 from agile_core.cell import Cell, task_fit  # noqa: E402
-from agile_core.deviation import hold_force_n, motion_directions, realize_details  # noqa: E402
+from agile_core.deviation import hold_force_n, realize_details  # noqa: E402
 from agile_physics.simulate import PhysicsOptions  # noqa: E402
 from agile_physics.validate import RANK_METRIC, physics_ranks, simulate_cell  # noqa: E402
 
 
-def predicted_hold_n(real, run, axis_world: np.ndarray, R_world_part: np.ndarray, trail_dir: np.ndarray) -> float:
+def predicted_hold_n(real, run, axis_world: np.ndarray, R_world_part: np.ndarray) -> float:
     """The physical model's hold force (N) for one physics run's own errors (inf: predicted jam)."""
     # The command is planned for the measured part; the true part sits at +d in the measured frame.
     e = -R_world_part @ (np.asarray(run.localization_mm) * 1e-3) + np.asarray(run.robot_offset_mm) * 1e-3
     along = float(e @ axis_world)  # > 0: the part sits closer than measured
-    lateral = e - along * axis_world + real.sources["trail_mm"][-1] * 1e-3 * trail_dir
-    return float(hold_force_n(real, np.array([np.linalg.norm(lateral)]), np.array([along]))[0])
+    lateral = R_world_part[:, :2].T @ e + real.sources["trail_xy_mm"][-1] * 1e-3  # (2,) the fit's frame: part x, y
+    return float(hold_force_n(real, lateral[None], np.array([along]))[0])
 
 
 def family(model: str) -> str:
@@ -69,10 +69,7 @@ def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
         ok = s.ok_runs()
         if not ok or path is None:
             continue
-        move = motion_directions(path.T_world_object[:, :3, 3], axis)[-1]
-        across = move - (move @ axis) * axis
-        trail_dir = -across / np.linalg.norm(across) if np.linalg.norm(across) > 1e-9 else np.zeros(3)  # lags behind
-        pred = np.array([predicted_hold_n(r, x, axis, run.T_world_part[:3, :3], trail_dir) for x in ok])
+        pred = np.array([predicted_hold_n(r, x, axis, run.T_world_part[:3, :3]) for x in ok])
         meas = np.array([x.hold_contact_force_n for x in ok])
         finite = np.isfinite(pred)  # the run's part assembled in the model
         both = finite & np.array([x.success for x in ok])

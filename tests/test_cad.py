@@ -86,7 +86,7 @@ def test_derived_values_are_printed_and_written(imported):
 
 
 def _collider(task):
-    from agile_learning.collision import BatchCollider
+    from agile_core.collision import BatchCollider
 
     return BatchCollider(task.geoms(), 64, task.name)
 
@@ -133,7 +133,7 @@ def test_pin_collides_with_the_walls_in_the_learning_scene(imported):
 def test_the_convex_hull_of_the_one_mesh_would_fill_the_hole(imported):
     """Why the decomposition exists: MuJoCo alone collides the block's convex hull and the pin cannot leave."""
     from agile_cad.kind import mesh_geom
-    from agile_learning.collision import BatchCollider
+    from agile_core.collision import BatchCollider
 
     task, _, d = imported
     whole = [mesh_geom("block", "part", task.data_dir / "meshes" / "part.stl")]

@@ -157,7 +157,7 @@ def test_scene_copies_are_the_single_scene_geom_for_geom(peg):
     # every copy still has the single scene's geoms, in the same order, with the same numbers.
     import mujoco
 
-    from agile_learning.scene import scene_xml
+    from agile_core.task_scene import scene_xml
 
     one = mujoco.MjModel.from_xml_string(scene_xml(peg.name, peg.geoms()))
     many = mujoco.MjModel.from_xml_string(scene_xml(peg.name, peg.geoms(), n_copies=4))

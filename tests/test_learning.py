@@ -11,7 +11,7 @@ import torch
 
 from agile_core.errors import ConfigError
 from agile_core.geometry import pose_to_matrix
-from agile_learning.collision import BatchCollider
+from agile_core.collision import BatchCollider
 from agile_learning.kinematic import goal_cloud_box_m
 from agile_learning.policy import load_policy
 from agile_learning.ppo import train

@@ -341,7 +341,8 @@ def test_per_run_hold_force_is_wall_and_seat_in_quadrature():
     from agile_core.deviation import hold_force_n, physical_realization
 
     r = physical_realization(2000.0, 0.0, 0.3e-3, 0.1e-3, np.zeros(3), 2000.0, fit=_fit([0.0, 10.0, 20.0]))
-    got = hold_force_n(r, np.array([0.05e-3, 0.35e-3, 0.35e-3, 0.35e-3]), np.array([0.2e-3, 0.2e-3, -0.2e-3, 0.0]))
+    got = hold_force_n(r, np.array([[0.05e-3, 0.0], [0.0, 0.35e-3], [0.35e-3, 0.0], [-0.35e-3, 0.0]]),
+                      np.array([0.2e-3, 0.2e-3, -0.2e-3, 0.0]))
     np.testing.assert_allclose(got, [0.4, np.hypot(0.5, 0.4), 0.5, 0.5])
 
 

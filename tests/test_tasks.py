@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from agile_core.errors import ConfigError
-from agile_learning.collision import BatchCollider
+from agile_core.collision import BatchCollider
 from agile_learning.kinematic import goal_cloud_box_m, validate_goal_cloud
 from agile_core.task_file import load_task_spec
 from agile_tasks.task import AssemblyTask
@@ -35,7 +35,7 @@ def penetration_m(t: AssemblyTask, pos_m) -> np.ndarray:
 @pytest.mark.parametrize("name", TASKS)
 def test_task_scene_compiles_and_assembled_pose_is_free(name):
     t = task(name)
-    from agile_learning.scene import scene_xml
+    from agile_core.task_scene import scene_xml
 
     model = mujoco.MjModel.from_xml_string(scene_xml(t.name, t.geoms(), object_pos_m=t.assembled_pos_m))
     data = mujoco.MjData(model)

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from agile_core.errors import ConfigError
-from agile_learning.collision import BatchCollider
+from agile_core.collision import BatchCollider
 
 MM = 1e-3
 R_COLLISION = -10.0
@@ -55,7 +55,7 @@ def _aabb(geoms: list[dict], body: str) -> tuple[np.ndarray, np.ndarray]:
             continue
         T = matrix_from_pos_quat(g["pos_m"], g["quat_wxyz"])
         if g["type"] == "mesh":  # its vertices, placed by the geom pose
-            from agile_learning.scene import mesh_vertices_m
+            from agile_core.task_scene import mesh_vertices_m
 
             v = mesh_vertices_m(g["mesh_file"]) @ T[:3, :3].T + T[:3, 3]
             lo, hi = np.minimum(lo, v.min(axis=0)), np.maximum(hi, v.max(axis=0))

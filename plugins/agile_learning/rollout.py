@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from agile_core.interfaces import NominalPath
-from agile_learning.collision import BatchCollider
+from agile_core.collision import BatchCollider
 from agile_learning.kinematic import KinematicBatch
 from agile_learning.policy import GaussianPolicyNet
 

@@ -14,7 +14,7 @@ import json
 import numpy as np
 import mujoco
 
-from agile_learning.scene import copy_offsets_m, scene_xml
+from agile_core.task_scene import copy_offsets_m, scene_xml
 
 
 # Compiling the copies costs about quadratic time in their number, so one
