@@ -25,6 +25,8 @@ N_DIRECTIONS = 32  # rays across the axis, evenly from the part's +x
 N_HEIGHTS = 9  # the assembled pose and raised by up to the task's success tolerance, evenly
 REACH_M = 5e-3  # farther across the axis than any localization error and friction trail of a cell (1 σ 0.3 mm)
 SCAN_STEPS = 40  # poses per ray before the boundaries are bisected (REACH_M / 40 = 0.125 mm apart)
+SCAN_CHUNK = 8  # scanned per round; a ray whose free stretch has ended is not scanned on
+COPIES = 64  # scene copies per collision call (compiling grows with their square; 256 took 0.3 s)
 BLOCKED_PER_CLEARANCE = 0.05  # penetration (share of the diametral clearance) that counts as touching
 
 
@@ -59,15 +61,25 @@ def probe_lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, cleara
     steps = np.linspace(0.0, REACH_M, SCAN_STEPS + 1)  # (M,)
     q = Rotation.from_matrix(T[:3, :3]).as_quat()  # xyzw
     quat1 = np.array([q[3], q[0], q[1], q[2]])
-    collider = BatchCollider(geoms, min(256, H * N * len(steps)), "free_region")
+    collider = BatchCollider(geoms, COPIES, "free_region")
     quat = np.tile(quat1, (H * N, 1))
     # Touching is what the assembled pose already has, plus a small share of the clearance.
     base = min(0.0, float(collider.min_distance_m(T[:3, 3][None], quat1[None])[0]))
     tol = BLOCKED_PER_CLEARANCE * float(clearance_m)
     limit = base - tol
-    pts = start[:, None, :] + steps[None, :, None] * direction[:, None, :]  # (H·N, M, 3)
-    blocked = (collider.min_distance_m(pts.reshape(-1, 3), np.tile(quat1, (pts.shape[0] * pts.shape[1], 1)))
-               < limit).reshape(H * N, len(steps))
+    blocked = np.zeros((H * N, len(steps)), dtype=bool)
+    done = np.zeros(H * N, dtype=bool)
+    for lo in range(0, len(steps), SCAN_CHUNK):  # a ray is scanned on until its free stretch has ended
+        cols = np.arange(lo, min(lo + SCAN_CHUNK, len(steps)))
+        rays = np.flatnonzero(~done)
+        if len(rays) == 0:
+            break
+        pts = start[rays, None, :] + steps[None, cols, None] * direction[rays, None, :]  # (r, c, 3)
+        d = collider.min_distance_m(pts.reshape(-1, 3), np.tile(quat1, (pts.shape[0] * pts.shape[1], 1)))
+        blocked[np.ix_(rays, cols)] = (d < limit).reshape(len(rays), len(cols))
+        seen = np.arange(len(steps)) <= cols[-1]
+        ended = (~blocked & seen).cumsum(axis=1) > 0  # free somewhere so far ...
+        done = (ended & blocked & seen).any(axis=1)  # ... and blocked after it
     free = ~blocked
     has_free = free.any(axis=1)
     first_free = np.where(has_free, free.argmax(axis=1), 0)  # (R,)
