@@ -106,7 +106,9 @@ def fit_region(task, clearance_m: float) -> LateralRegion | None:
     T_pa = np.asarray(boundary.call_plugin(f"task '{task.name}' T_part_assembled", lambda: task.T_part_assembled))
     tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
     region = lateral_region(task.name, geoms, T_pa, clearance_m, tol)
-    return None if region.round_radius_m() is not None else region
+    if region.round_radius_m() is not None or not np.isfinite(region.support_m).any():
+        return None  # round, or geometry the probe finds no room in (then the disk of the clearance, as before)
+    return region
 
 
 def seat_gap_m(task) -> float:
