@@ -19,7 +19,11 @@ from every error source the physics has, force-normalized like the paper,
   its dead band the joints stick (unknown: uniform over the disk of the lateral
   friction band ``F_f``, ``σ_f = F_f / (2k)``, :data:`FRICTION_STATE_PER_BAND`);
 * ``F_lat = k · E[max(0, |e| − c_r)]`` inside the fit (``c_r`` half the task's
-  diametral clearance), zero above the part's mouth;
+  diametral clearance), zero above the part's mouth; at the hold (the path's
+  last point) of a fit that is not round, ``k · E[d(e, h)]``: the distance to
+  the free region the task's geometry leaves at the height ``h`` the tip stops
+  short of its seat (:class:`LateralRegion`, :mod:`agile_core.free_region`), the
+  trail with its direction in the part's frame;
 * the seat: the part's error along the axis ``z ~ N(0, σ_loc² + σ_rep²)``; one
   that sits closer than measured meets the object before the command ends,
   ``F_seat = k · max(0, z − g)`` with ``g`` the command's distance from the seat
@@ -631,8 +635,8 @@ def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0, 
 
     ``paper``: ``c`` (eqs. 4-6 with ``k = k_ref``); ``physical``: its hold force at the assembled pose over
     ``k_ref``: on the wall ``E[max(0, |e| − c/2)]`` with ``σ = hypot(σ_loc, c / RP_PER_SIGMA)``, in quadrature
-    with the seat's ``E[max(0, z − g)]`` for the task's seat gap ``g`` (inf: no seat) -- in the round fit of
-    the path, also where the hold has a measured region (``Fit.region``); ``configuration``:
+    with the seat's ``E[max(0, z − g)]`` for the task's seat gap ``g`` (inf: no seat; the disk of ``c/2`` also
+    where the hold has a measured ``Fit.region``: the reference is compared along the whole path); ``configuration``:
     ``c + σ_loc`` (its error at the home posture plus the cell's). What ``threshold`` compares robots with by
     default.
     """
@@ -830,16 +834,15 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     src = r.sources
     k = float(r.stiffness_n_per_m[-1])
     e = np.asarray(lateral_error_m, dtype=float)
+    lateral = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - src["radial_clearance_mm"] * 1e-3)  # a round fit
     fit = src.get("fit")
     if fit is None:
-        return k * np.maximum(0.0, np.linalg.norm(e, axis=1) - src["radial_clearance_mm"] * 1e-3)
+        return lateral
     z = np.asarray(axial_error_m, dtype=float)
     # The command ends z deeper in the true part: the stall balance at that command (a jam on some parts only).
     depth, push = stall_depths(fit, k, float(src["axial_friction_n"][-1]), float(src["tilt_friction_nm"][-1]),
                                src["stall_onset_m"], k * ROT_LEVER_M**2, fit.engaged_m + z)
-    if fit.region is None:
-        lateral = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - src["radial_clearance_mm"] * 1e-3)
-    else:
+    if fit.region is not None:
         lateral = k * fit.region.interference_m(e, fit.engaged_m - depth)
     axial = np.where(push > 0, push, k * np.maximum(0.0, z - src["seat_gap_m"][-1]))  # stuck, or on the seat
     # A part it does not assemble is no outcome to win with (the physics: success first).
