@@ -92,10 +92,11 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
     return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
                radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
                axis_world=-R_world_part[:, 2], seat_gap_m=seat_gap_m(task),
-               region=fit_region(task, clearance_m), lateral_axes_world=R_world_part[:, :2].T.copy())
+               region=fit_region(task, T_pa, clearance_m, tol), lateral_axes_world=R_world_part[:, :2].T.copy())
 
 
-def fit_region(task, clearance_m: float) -> LateralRegion | None:
+def fit_region(task, T_part_assembled: np.ndarray, clearance_m: float, success_tolerance_m: float
+               ) -> LateralRegion | None:
     """The fit's measured lateral free region at the hold (:mod:`agile_core.free_region`), None when it is round.
 
     A round fit (a bore, or one of 8 or more facets) keeps the disk of half the task's clearance.
@@ -103,9 +104,7 @@ def fit_region(task, clearance_m: float) -> LateralRegion | None:
     if not (np.isfinite(clearance_m) and clearance_m > 0):
         return None
     geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
-    T_pa = np.asarray(boundary.call_plugin(f"task '{task.name}' T_part_assembled", lambda: task.T_part_assembled))
-    tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
-    region = lateral_region(task.name, geoms, T_pa, clearance_m, tol)
+    region = lateral_region(geoms, T_part_assembled, clearance_m, success_tolerance_m)
     if region.round_radius_m() is not None or not np.isfinite(region.support_m).any():
         return None  # round, or geometry the probe finds no room in (then the disk of the clearance, as before)
     return region

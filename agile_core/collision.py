@@ -24,10 +24,15 @@ MAX_GEOMS = 2816  # ... and at most this many geoms (a task of CAD hulls has man
 _MODELS: dict[tuple[str, str, int], mujoco.MjModel] = {}
 
 
+def geoms_key(geoms: list[dict]) -> str:
+    """The geoms' exact values as text: a cache key for what is computed from a task's geometry."""
+    return json.dumps(geoms, sort_keys=True, default=lambda v: np.asarray(v).tolist())
+
+
 def _model(name: str, geoms: list[dict], n: int) -> mujoco.MjModel:
     # Keyed by the geoms' exact values, not the scene text: writing the 256-copy XML costs 40 ms,
     # and every evaluation during training builds a collider.
-    key = (name, json.dumps(geoms, sort_keys=True, default=lambda v: np.asarray(v).tolist()), n)
+    key = (name, geoms_key(geoms), n)
     if key not in _MODELS:  # compiled models are reused by every env/evaluation of the task
         _MODELS[key] = mujoco.MjModel.from_xml_string(scene_xml(name, geoms, n_copies=n))
     return _MODELS[key]

@@ -367,11 +367,14 @@ class LateralRegion:
         up = np.searchsorted(rows, j)
         return np.where(up < len(rows), rows[np.minimum(up, len(rows) - 1)], rows[-1])
 
+    def _distance_m(self, p: np.ndarray, support_m: np.ndarray) -> np.ndarray:
+        """(S,) distance of (S, 2) offsets to the hull of support (N,) or (S, N)."""
+        return np.maximum(0.0, (p @ self.normals.T - support_m).max(axis=1))
+
     def interference_m(self, offset_m: np.ndarray, heights_m) -> np.ndarray:
         """(S,) distance (m) of (S, 2) offsets to the region at (S,) heights (0 inside)."""
         p = np.asarray(offset_m, dtype=float)
-        s = self.support_m[self._rows(np.broadcast_to(heights_m, p.shape[:1]))]  # (S, N)
-        return np.maximum(0.0, (p @ self.normals.T - s).max(axis=1))
+        return self._distance_m(p, self.support_m[self._rows(np.broadcast_to(heights_m, p.shape[:1]))])
 
     def mean_interference_m(self, mu_m: np.ndarray, sigma_m: float, heights_m, weights) -> float:
         """``E[d(μ + e, h)]`` for ``e ~ N(0, σ² I₂)`` (:func:`_polar_normal_2d`) and heights ``h`` with ``weights``."""
@@ -380,7 +383,7 @@ class LateralRegion:
         rows = self._rows(heights_m)
         total = 0.0
         for row in np.unique(rows):
-            d = np.maximum(0.0, (p @ self.normals.T - self.support_m[row]).max(axis=1)) @ w
+            d = self._distance_m(p, self.support_m[row]) @ w
             total += float(np.sum(np.asarray(weights, dtype=float)[rows == row])) * float(d)
         return total
 

@@ -17,9 +17,9 @@ import json
 from functools import lru_cache
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from agile_core.deviation import LateralRegion
+from agile_core.geometry import quat_wxyz_from_matrix
 
 N_DIRECTIONS = 32  # rays across the axis, evenly from the part's +x
 N_HEIGHTS = 9  # the assembled pose and raised by up to the task's success tolerance, evenly
@@ -49,7 +49,7 @@ def probe_lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, cleara
     ``geoms``: the task's collision geometry (``Task.geoms()``); ``T_part_assembled`` (4, 4) the object in the
     part frame when assembled; the region is in the part frame's x, y (its z is the fit's axis, out).
     """
-    from agile_core.collision import BatchCollider
+    from agile_core.collision import BatchCollider  # MuJoCo: only when a task is allocated, not at start-up
 
     T = np.asarray(T_part_assembled, dtype=float)
     heights = np.linspace(0.0, max(float(max_height_m), 0.0), N_HEIGHTS)  # (H,)
@@ -57,10 +57,9 @@ def probe_lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, cleara
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)  # (N, 2)
     H, N = len(heights), len(u)
     start = np.repeat(T[:3, 3][None] + heights[:, None] * T[:3, 2][None], N, axis=0)  # (H·N, 3) part frame
-    direction = np.tile(np.column_stack([u, np.zeros(N)]) @ np.eye(3), (H, 1))  # (H·N, 3): part x, y
+    direction = np.tile(np.column_stack([u, np.zeros(N)]), (H, 1))  # (H·N, 3): part x, y
     steps = np.linspace(0.0, REACH_M, SCAN_STEPS + 1)  # (M,)
-    q = Rotation.from_matrix(T[:3, :3]).as_quat()  # xyzw
-    quat1 = np.array([q[3], q[0], q[1], q[2]])
+    quat1 = quat_wxyz_from_matrix(T)  # (4,)
     collider = BatchCollider(geoms, COPIES, "free_region")
     quat = np.tile(quat1, (H * N, 1))
     # Touching is what the assembled pose already has, plus a small share of the clearance.
@@ -69,8 +68,8 @@ def probe_lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, cleara
     limit = base - tol
     blocked = np.zeros((H * N, len(steps)), dtype=bool)
     done = np.zeros(H * N, dtype=bool)
-    for lo in range(0, len(steps), SCAN_CHUNK):  # a ray is scanned on until its free stretch has ended
-        cols = np.arange(lo, min(lo + SCAN_CHUNK, len(steps)))
+    for first in range(0, len(steps), SCAN_CHUNK):  # a ray is scanned on until its free stretch has ended
+        cols = np.arange(first, min(first + SCAN_CHUNK, len(steps)))
         rays = np.flatnonzero(~done)
         if len(rays) == 0:
             break
@@ -104,13 +103,13 @@ def probe_lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, cleara
 
 
 @lru_cache(maxsize=32)
-def _cached(key: str, geoms_json: str, T_json: str, clearance_m: float, max_height_m: float) -> LateralRegion:
+def _cached(geoms_json: str, T_json: str, clearance_m: float, max_height_m: float) -> LateralRegion:
     return probe_lateral_region(json.loads(geoms_json), np.array(json.loads(T_json)), clearance_m, max_height_m)
 
 
-def lateral_region(task_name: str, geoms: list[dict], T_part_assembled: np.ndarray, clearance_m: float,
+def lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m: float,
                    max_height_m: float) -> LateralRegion:
     """:func:`probe_lateral_region`, cached per process by the geometry's exact values."""
-    g = json.dumps(geoms, sort_keys=True, default=lambda v: np.asarray(v).tolist())
+    from agile_core.collision import geoms_key
     T = json.dumps(np.asarray(T_part_assembled, dtype=float).tolist())
-    return _cached(task_name, g, T, float(clearance_m), float(max_height_m))
+    return _cached(geoms_key(geoms), T, float(clearance_m), float(max_height_m))
