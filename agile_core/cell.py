@@ -17,10 +17,10 @@ import numpy as np
 
 from agile_core import boundary
 from agile_core.assign import assign, unassigned_reasons
-from agile_core.deviation import (Fit, ALIASES, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL, MODELS as REALIZATIONS, LateralRegion,
-                                  outcome_samples, realize_details, reference_dx_m)
+from agile_core.deviation import (Fit, ALIASES, CONTACT_FRICTION, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL,
+                                  MODELS as REALIZATIONS, LateralRegion, Ledges, outcome_samples, realize_details, reference_dx_m)
 from agile_core.errors import AgileError, PluginError, UnknownNameError, UsageError
-from agile_core.free_region import lateral_region
+from agile_core.free_region import ledges, lateral_region
 from agile_core.geometry import parse_target_pose, yaw_deg
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, RobotPath, Score
 from agile_core.registry import Registry, default_registry
@@ -92,7 +92,17 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
     return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
                radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
                axis_world=-R_world_part[:, 2], seat_gap_m=seat_gap_m(task),
-               region=fit_region(task, T_pa, clearance_m, tol), lateral_axes_world=R_world_part[:, :2].T.copy())
+               region=fit_region(task, T_pa, clearance_m, tol), lateral_axes_world=R_world_part[:, :2].T.copy(),
+               ledges=fit_ledges(task, nominal_part, clearance_m))
+
+
+def fit_ledges(task, nominal_part: NominalPath, clearance_m: float) -> Ledges | None:
+    """Where the object catches on its way into the part (:func:`agile_core.free_region.probe_ledges`), or None
+    for a task without a clearance."""
+    if not (np.isfinite(clearance_m) and clearance_m > 0):
+        return None
+    geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
+    return ledges(geoms, nominal_part.positions_m, nominal_part.quats_wxyz, clearance_m, CONTACT_FRICTION)
 
 
 def fit_region(task, T_part_assembled: np.ndarray, clearance_m: float, success_tolerance_m: float
@@ -245,7 +255,7 @@ class Cell:
         candidates = [
             Candidate(spec=r.spec, path=p, dx_m=np.asarray(d.dx_m, dtype=float), feasible=p.feasible,
                       reasons=list(p.reasons) + ([d.sources["note"]] if "note" in d.sources else []),
-                      offset_m=d.offset_m)
+                      offset_m=d.offset_m, fail_share=d.fail_share)
             for r, p, d in zip(self.robots, paths, real)
         ]
         samples = outcome_samples([r.spec.name for r in self.robots], real, realization)

@@ -75,14 +75,45 @@ class BatchCollider:
                 out[start:stop] = self._check(pos_m[start:stop], quat_wxyz[start:stop], active[start:stop])
         return out
 
-    def _check(self, pos_m: np.ndarray, quat_wxyz: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+    def deepest_contact(self, pos_m: np.ndarray, quat_wxyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per pose, the deepest contact: ((n,) signed distance, 0 if none; (n, 3) its unit normal, the
+        direction the part pushes the object in, part frame; zero if none)."""
+        pos_m, quat_wxyz = np.asarray(pos_m, dtype=float), np.asarray(quat_wxyz, dtype=float)
+        dist, normal = np.zeros(len(pos_m)), np.zeros((len(pos_m), 3))
+        for start in range(0, len(pos_m), self.chunk):
+            stop = min(start + self.chunk, len(pos_m))
+            k = stop - start
+            self._place(pos_m[start:stop], quat_wxyz[start:stop])
+            mujoco.mj_kinematics(self.model, self.data)
+            mujoco.mj_collision(self.model, self.data)
+            ncon = self.data.ncon
+            if not ncon:
+                continue
+            c = self.data.contact
+            geom = c.geom[:ncon]
+            obj_first = self._geom_copy[geom[:, 0]] >= 0
+            copy = np.where(obj_first, self._geom_copy[geom[:, 0]], self._geom_copy[geom[:, 1]])
+            # MuJoCo's normal points from geom1 to geom2: the part pushes the object along it when geom2 is the object.
+            n = np.where(obj_first[:, None], -1.0, 1.0) * c.frame[:ncon, :3]
+            order = np.argsort(-c.dist[:ncon], kind="stable")  # deepest last: it wins the scatter below
+            d, nn = np.zeros(self.chunk), np.zeros((self.chunk, 3))
+            d[copy[order]] = np.minimum(c.dist[:ncon][order], 0.0)
+            nn[copy[order]] = n[order]
+            dist[start:stop], normal[start:stop] = d[:k], nn[:k]
+        return dist, normal
+
+    def _place(self, pos_m: np.ndarray, quat_wxyz: np.ndarray) -> None:
+        """Poses into the first copies; unused copies (a last chunk) park far above their part."""
         k = len(pos_m)
         self._qpos[:k, :3] = pos_m + self.offsets_m[:k]
         self._qpos[:k, 3:] = quat_wxyz
-        # Unused copies (last chunk) park at their assembled-free origin, far above nothing.
         self._qpos[k:, :3] = self.offsets_m[k:] + [0.0, 0.0, 0.5]
         self._qpos[k:, 3:] = [1.0, 0.0, 0.0, 0.0]
-        if active is not None:  # ... and so do the copies of the poses not asked for
+
+    def _check(self, pos_m: np.ndarray, quat_wxyz: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        k = len(pos_m)
+        self._place(pos_m, quat_wxyz)
+        if active is not None:  # the copies of the poses not asked for park too
             idle = np.flatnonzero(~active)
             self._qpos[idle, :3] = self.offsets_m[idle] + [0.0, 0.0, 0.5]
             self._qpos[idle, 3:] = [1.0, 0.0, 0.0, 0.0]

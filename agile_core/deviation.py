@@ -171,6 +171,7 @@ class Realization:
     dx_m: np.ndarray  # (n,)
     sources: dict = field(default_factory=dict)  # per source, its value in the model's units (for reports)
     offset_m: np.ndarray | None = None  # (n, 3) expected displacement of the tip off the solved path, world
+    fail_share: np.ndarray | None = None  # (n,) share of parts on which the object has caught by each point
 
 
 def configuration_realization(
@@ -389,6 +390,39 @@ class LateralRegion:
 
 
 @dataclass(frozen=True)
+class Ledges:
+    """Where the object catches on the part on its way in, offset across its motion (part frame x, y).
+
+    Per caught ray ``j``: an object whose offset ``e`` from its nominal way in has ``normals[j] · e >
+    support_m[j]`` lands on a face across its motion there (a latch lip, a part's top face beyond the tip's
+    lead-in) and stays at path point ``path_index[j]`` while the command goes on
+    (:func:`agile_core.free_region.probe_ledges`). Empty arrays: nothing to catch on.
+    """
+
+    path_index: np.ndarray  # (J,) the path point at which the object is stopped
+    normals: np.ndarray  # (J, 2)
+    support_m: np.ndarray  # (J,)
+    depth_m: np.ndarray  # (J,) the tip's depth in the part there
+
+    def first_caught(self, lag_m: np.ndarray, offsets_m: np.ndarray) -> np.ndarray:
+        """(S,) the first path point at which each offset (S, 2) catches, the lag (n, 2) at each ledge's point
+        added; n (the path's length) where it never does."""
+        n = len(lag_m)
+        if len(self.path_index) == 0:
+            return np.full(len(offsets_m), n)
+        reach = np.sum(np.asarray(lag_m, dtype=float)[self.path_index] * self.normals, axis=1) - self.support_m  # (J,)
+        caught = np.asarray(offsets_m, dtype=float) @ self.normals.T + reach[None] > 0.0  # (S, J)
+        return np.where(caught, self.path_index[None], n).min(axis=1)
+
+    def caught_share(self, lag_m: np.ndarray, sigma_m: float) -> np.ndarray:
+        """(n,) the share of parts on which the object has caught by each path point: offsets ``N(0, σ² I₂)``
+        around the lag (:func:`_polar_normal_2d`)."""
+        z, w = _polar_normal_2d()
+        first = self.first_caught(lag_m, float(sigma_m) * z)  # (K,)
+        return np.cumsum(np.bincount(np.minimum(first, len(lag_m)), weights=w, minlength=len(lag_m) + 1))[:-1]
+
+
+@dataclass(frozen=True)
 class Fit:
     """The fit a path goes into: how deep each commanded point is in it and what it allows (SI units)."""
 
@@ -403,6 +437,7 @@ class Fit:
     # frame of lateral_axes_world (2, 3): the part's x and y in the world.
     region: LateralRegion | None = None
     lateral_axes_world: np.ndarray | None = None
+    ledges: Ledges | None = None  # where the object catches on its way in (None: not probed)
 
     @property
     def diametral_clearance_m(self) -> float:
@@ -505,7 +540,7 @@ NO_FRICTION_NOTE = ("no joint friction figures (robot model without joint_fricti
 def jam_note(sources: dict) -> str:
     """The reason a robot is predicted to jam, in the user's units."""
     fit = sources["fit"]
-    share = 1.0 - sources["predicted_success"]
+    share = 1.0 - sources["stall_success"]
     where = (f"{sources['stall_short_mm']:.1f} mm short of the assembled pose" if sources["stall_short_mm"] >
              fit.success_tolerance_m * 1e3 else "short of the assembled pose where the part sits farther than measured")
     return (f"predicted to jam on {share:.0%} of parts, {where} (tolerance "
@@ -513,6 +548,18 @@ def jam_note(sources: dict) -> str:
             f"into a fit that admits {sources['bore_tilt_rad'] * 1e3:.1f} mrad, and its joint friction "
             f"({sources['tilt_friction_nm'][-1]:.2f} N·m against the tilt) holds the peg in two-point contact; "
             f"a stiffer setting or an arm with less joint friction inserts")
+
+
+def catch_note(sources: dict, fit: Fit) -> str:
+    """The reason a robot is predicted to catch on a ledge on its way in, in the user's units."""
+    share = sources["caught_share"]
+    i = int(np.argmax(np.diff(share, prepend=0.0)))  # the path point where most parts catch
+    j = int(np.flatnonzero(fit.ledges.path_index == i)[0])
+    lag = sources["moving_lag_xy_mm"][i]
+    return (f"predicted to catch on a ledge {fit.ledges.depth_m[j] * 1e3:.3g} mm into the part on {share[-1]:.0%} of "
+            f"parts: while it goes in, its joints' friction holds the tip ({lag[0]:+.2f}, {lag[1]:+.2f}) mm off its "
+            f"path across the fit (part x, y), toward a face across the motion; a stiffer setting, an arm with less "
+            f"joint friction or another posture passes")
 
 
 NO_INERTIA_NOTE = ("no joint_inertia_kgm2(q) in the robot model: the friction of this redundant arm is split "
@@ -570,6 +617,7 @@ def physical_realization(
     tilt_friction_nm: np.ndarray | None = None,
     tilt_rad: float = 0.0,
     lateral_friction_n: np.ndarray | None = None,
+    moving_lag_m: np.ndarray | None = None,
 ) -> Realization:
     """The ``physical`` model of one robot (module docstring) from its figures, per path point (n,).
 
@@ -578,7 +626,8 @@ def physical_realization(
     along the fit's axis, ``tilt_friction_nm`` (n,) the torque that resists turning the tool, ``tilt_rad`` the
     tilt the tool trails with as it goes in (at the assembled posture); ``lateral_friction_n`` (n,) the
     friction force that resists moving the tip across the axis (its dead band: where in it the joints stick
-    is unknown, :data:`FRICTION_STATE_PER_BAND`).
+    is unknown, :data:`FRICTION_STATE_PER_BAND`); ``moving_lag_m`` (n, 2) where the moving joints' friction
+    holds the tip across the fit's axis (the fit's lateral frame), against the fit's ``ledges``.
     """
     trail_xy = np.asarray(trail_m, dtype=float)
     if trail_xy.ndim == 1:  # lengths only (a round fit: the direction does not matter)
@@ -619,6 +668,16 @@ def physical_realization(
         force = np.hypot(lateral, seat)  # perpendicular components
         short = fit.engaged_m - depth[-1]
         success = success_probability(fit, k_n_per_m, float(F_a[-1]), float(tau[-1]), onset, k_rot, sigma)
+        sources["stall_success"] = success
+        fail = None
+        if fit.ledges is not None and len(fit.ledges.path_index) and moving_lag_m is not None:
+            # On the way in the joints slide (kinetic friction: the lag is known, no dead-band state); the part's
+            # error and the repeatability spread the offset. A caught object is no assembly (a lateral error,
+            # independent of the axial one that decides the stall).
+            lag = np.asarray(moving_lag_m, dtype=float)
+            fail = fit.ledges.caught_share(lag, sigma)
+            success *= 1.0 - float(fail[-1])
+            sources.update({"moving_lag_xy_mm": lag * 1e3, "caught_share": fail})
         sources.update({"lateral_force_n": lateral, "axial_force_n": axial, "axial_friction_n": F_a,
                         "stall_onset_m": onset,
                         "seat_gap_m": gap, "seat_force_n": seat,
@@ -629,7 +688,8 @@ def physical_realization(
                         "stall_lag_m": np.maximum(0.0, free - depth),
                         "predicted_success": success})
     sources["hold_force_n"] = force
-    return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources)
+    return Realization(np.full(n, float(k_n_per_m)), force / k_n_per_m, force / k_ref_n_per_m, sources,
+                       fail_share=None if fit is None else fail)
 
 
 def reference_dx_m(model: str, clearance_m: float, localization_m: float = 0.0, seat_gap_m: float = np.inf) -> float:
@@ -744,14 +804,21 @@ def realize_details(
                     across = np.einsum("nj,nij->ni", move_across, across_axis)
                 w = friction_lag_wrench(J_tip[-1:], f, d[-1:], None if M is None else M[-1:])[0]  # going in
                 moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
+                lag = None
+                if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
+                    # While the tip moves, the whole friction wrench lags it, across the motion too.
+                    w_move = friction_lag_wrench(J_tip, f, move, M)  # (n, 6)
+                    lag = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
                 r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
                                          tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2),
-                                         lateral_friction_n=forces[:, 2:].mean(axis=1))
+                                         lateral_friction_n=forces[:, 2:].mean(axis=1), moving_lag_m=lag)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
-                    if r.sources["predicted_success"] <= 1.0 - JAM_NOTE_SHARE:
+                    if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
                         r.sources["note"] = jam_note(r.sources)
+                    if r.fail_share is not None and r.fail_share[-1] >= JAM_NOTE_SHARE:
+                        r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), catch_note(r.sources, fit)) if x)
                 if M is None and J.shape[2] > 6:
                     r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), NO_INERTIA_NOTE) if x)
             out.append(r)
@@ -824,7 +891,8 @@ def _friction_states(name: str, n_samples: int) -> np.ndarray:
     return d
 
 
-def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.ndarray) -> np.ndarray:
+def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.ndarray,
+                 approach_error_m: np.ndarray | None = None) -> np.ndarray:
     """The ``physical`` model's hold force (N) at the assembled pose for given part errors, (S,) each.
 
     ``lateral_error_m`` (S, 2): the tip's error across the fit's axis (part error, repeatability offset and
@@ -832,7 +900,9 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     closer than measured the part sits along the axis. Wall: ``k · d`` with ``d`` the distance to where the
     part lets the object be at the height the tip stops at (``Fit.region``; a round fit: ``max(0, |e| − c_r)``);
     seat: the stall's push or the spring's push on a part met early, the larger (:func:`expected_seat_force_n`
-    is its mean); perpendicular, so in quadrature. ``inf``: a predicted jam.
+    is its mean); perpendicular, so in quadrature. ``inf``: a predicted jam, or with ``approach_error_m``
+    (S, 2) -- the part's and the robot's lateral error without the hold's friction state -- an object that
+    catches on a ledge of the fit on its way in (``Fit.ledges``, the lag of the moving joints added).
     """
     src = r.sources
     k = float(r.stiffness_n_per_m[-1])
@@ -849,7 +919,11 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
         lateral = k * fit.region.interference_m(e, fit.engaged_m - depth)
     axial = np.where(push > 0, push, k * np.maximum(0.0, z - src["seat_gap_m"][-1]))  # stuck, or on the seat
     # A part it does not assemble is no outcome to win with (the physics: success first).
-    return np.where(fit.engaged_m - depth <= fit.success_tolerance_m, np.hypot(lateral, axial), np.inf)
+    ok = fit.engaged_m - depth <= fit.success_tolerance_m
+    if approach_error_m is not None and "moving_lag_xy_mm" in src:
+        lag = src["moving_lag_xy_mm"] * 1e-3
+        ok &= fit.ledges.first_caught(lag, approach_error_m) >= len(lag)
+    return np.where(ok, np.hypot(lateral, axial), np.inf)
 
 
 @lru_cache(maxsize=256)
@@ -884,7 +958,7 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
             # The friction lag trails the last motion, the same path for every robot: one shared direction.
             # Where the joints stick in their dead band: a lateral offset F_f / k at most.
             stick = src["friction_band_n"][-1] / float(r.stiffness_n_per_m[-1]) * _friction_states(name, n_samples)
-            out[name] = hold_force_n(r, e[:, :2] + stick + src["trail_xy_mm"][-1] * 1e-3, e[:, 2])
+            out[name] = hold_force_n(r, e[:, :2] + stick + src["trail_xy_mm"][-1] * 1e-3, e[:, 2], e[:, :2])
         else:
             F = float(r.stiffness_n_per_m[-1] * r.error_m[-1])
             out[name] = F * np.linalg.norm(own[:, :2], axis=1)

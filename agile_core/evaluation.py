@@ -31,6 +31,18 @@ def check_nominal(nominal: NominalPath, evaluator: str) -> np.ndarray:
     return pos
 
 
+def check_fail_share(c: Candidate, n: int, evaluator: str) -> np.ndarray | None:
+    """A candidate's (n,) ``fail_share`` (None: it has none), validated: shares in [0, 1], non-decreasing."""
+    if c.fail_share is None:
+        return None
+    f = np.asarray(c.fail_share, dtype=float)
+    if f.shape != (n,) or not np.all(np.isfinite(f)) or f.min() < 0 or f.max() > 1 or np.any(np.diff(f) < -1e-12):
+        raise AgileError(f"evaluator '{evaluator}': robot '{c.name}' has a fail_share of shape {f.shape} (range "
+                         f"{np.nanmin(f) if f.size else 'empty'} … {np.nanmax(f) if f.size else 'empty'}); expected ({n},) "
+                         f"non-decreasing shares in [0, 1]")
+    return f
+
+
 def check_candidate(c: Candidate, n: int, evaluator: str) -> tuple[np.ndarray, np.ndarray | None]:
     """A feasible candidate's (n,) dx_m and (n, 3) realized positions (or None), validated."""
     dx = np.asarray(c.dx_m, dtype=float)

@@ -18,7 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from agile_core.deviation import LateralRegion
+from agile_core.deviation import LateralRegion, Ledges
 from agile_core.geometry import quat_wxyz_from_matrix
 
 N_DIRECTIONS = 32  # rays across the axis, evenly from the part's +x
@@ -113,3 +113,148 @@ def lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m:
     from agile_core.collision import geoms_key
     T = json.dumps(np.asarray(T_part_assembled, dtype=float).tolist())
     return _cached(geoms_key(geoms), T, float(clearance_m), float(max_height_m))
+
+
+# -- ledges along the way in -------------------------------------------------------------------------------
+# A compliant tip offset across its motion slides along a wall (the wall's push is across the motion) but
+# stops on a ledge (a face across the motion: the push is against it, inside the friction cone). Going in,
+# the free stretch across the motion shrinks where the part starts to constrain the object; where it shrinks,
+# offsets in the lost band are tried by sweeping the object along the motion until it first touches, and the
+# touch is a ledge when MuJoCo's contact normal lies within the friction cone of the motion.
+LEDGE_STEP_M = 5e-4  # along the way in, the free stretch is probed this far apart
+LEDGE_SUBSTEPS = 16  # ... and a lost band is swept in this many steps (31 µm; smaller overlaps slide off)
+LEDGE_TRIALS = 10  # offsets into a lost band at 1, 1/2 … 1/512 of it, before its boundary is bisected
+AXIAL_MOTION_COS = 0.9  # a path segment counts as going in when it moves at least this much along the axis
+
+
+def _free_lengths(collider, starts: np.ndarray, quats: np.ndarray, u: np.ndarray, limit: np.ndarray,
+                  tol_m: float) -> np.ndarray:
+    """(P, K) free travel of the object from each of P poses along K part-frame unit rays (≤ REACH_M; the reach
+    when nothing blocks it), blocked meaning a contact deeper than ``limit`` (P,)."""
+    P, K = len(starts), len(u)
+    start = np.repeat(starts, K, axis=0)  # (P·K, 3)
+    quat = np.repeat(quats, K, axis=0)
+    direction = np.tile(np.column_stack([u, np.zeros(K)]), (P, 1))
+    lim = np.repeat(limit, K)
+    steps = np.linspace(0.0, REACH_M, SCAN_STEPS + 1)[1:]
+    first = np.full(P * K, len(steps))  # index of the first blocked step (len: none)
+    for a in range(0, len(steps), SCAN_CHUNK):
+        rays = np.flatnonzero(first == len(steps))
+        if len(rays) == 0:
+            break
+        cols = np.arange(a, min(a + SCAN_CHUNK, len(steps)))
+        pts = start[rays, None] + steps[None, cols, None] * direction[rays, None]
+        d = collider.min_distance_m(pts.reshape(-1, 3), np.repeat(quat[rays], len(cols), axis=0))
+        hit = (d.reshape(len(rays), len(cols)) < lim[rays, None])
+        first[rays] = np.where(hit.any(axis=1), cols[0] + hit.argmax(axis=1), len(steps))
+    out = np.full(P * K, REACH_M)
+    ended = first < len(steps)
+    if ended.any():
+        r = np.flatnonzero(ended)
+        lo = np.where(first[r] > 0, steps[np.maximum(first[r] - 1, 0)], 0.0)
+        hi = steps[first[r]]
+        while np.max(hi - lo) > tol_m:
+            mid = 0.5 * (lo + hi)
+            blocked = collider.min_distance_m(start[r] + mid[:, None] * direction[r], quat[r]) < lim[r]
+            hi, lo = np.where(blocked, mid, hi), np.where(blocked, lo, mid)
+        out[r] = lo
+    return out.reshape(P, K)
+
+
+def probe_ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndarray, clearance_m: float,
+                 friction: float) -> Ledges:
+    """Where the object, offset across its motion, catches on the part on the way in (part frame).
+
+    ``geoms``: the task's collision geometry with the cell's lead-in (:func:`agile_core.lead_in.with_lead_in`);
+    ``positions_m`` (n, 3), ``quats_wxyz`` (n, 4): the nominal path of the object's tip in the part frame
+    (+z out of the part); ``friction`` the contact's μ. Segments that go in along −z are probed every
+    ``LEDGE_STEP_M``; a ledge found between two probes is assigned to the path point that ends the segment.
+    """
+    from agile_core.collision import BatchCollider
+
+    p = np.asarray(positions_m, dtype=float)
+    q = np.asarray(quats_wxyz, dtype=float)
+    phi = np.arange(N_DIRECTIONS) * (2.0 * np.pi / N_DIRECTIONS)
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=1)  # (K, 2)
+    samples, seg_end, follows = [], [], []  # follows: the sample continues the previous one's way in
+    for i in range(1, len(p)):
+        step = p[i] - p[i - 1]
+        length = float(np.linalg.norm(step))
+        if length < 1e-9 or -step[2] < AXIAL_MOTION_COS * length or p[i, 2] >= 0.0:
+            continue  # not going in, or still above the part's mouth
+        m = max(1, int(np.ceil(length / LEDGE_STEP_M)))
+        joined = bool(seg_end) and seg_end[-1] == i - 1  # the previous segment went in too: share its end
+        for f in np.arange(1 if joined else 0, m + 1) / m:
+            follows.append(f > 0 or joined)
+            samples.append(p[i - 1] + f * step)
+            seg_end.append(i)
+    empty = Ledges(np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
+    if len(samples) < 2:
+        return empty
+    P = np.array(samples)  # (S, 3)
+    ends = np.array(seg_end)
+    Q = q[ends]
+    collider = BatchCollider(geoms, COPIES, "ledges")
+    tol = BLOCKED_PER_CLEARANCE * float(clearance_m)
+    base = np.minimum(0.0, collider.min_distance_m(P, Q))  # the nominal path may graze (the env's tolerance)
+    free = _free_lengths(collider, P, Q, u, base - tol, 0.01 * float(clearance_m))  # (S, K)
+    cone = 1.0 / np.sqrt(1.0 + float(friction) ** 2)
+    t = np.arange(LEDGE_SUBSTEPS + 1) / LEDGE_SUBSTEPS
+
+    def caught(j: int, rays: np.ndarray, offset_m: np.ndarray) -> np.ndarray:
+        """(r,) whether the object offset by ``offset_m`` along each ray, swept from probe j-1 to j, first touches
+        a face across the motion (the part's push inside the friction cone of going back)."""
+        motion = (P[j] - P[j - 1]) / np.linalg.norm(P[j] - P[j - 1])
+        e = offset_m[:, None] * np.column_stack([u[rays], np.zeros(len(rays))])  # (r, 3)
+        pts = (P[j - 1][None, None] + t[None, :, None] * (P[j] - P[j - 1])[None, None] + e[:, None]).reshape(-1, 3)
+        d, n = collider.deepest_contact(pts, np.tile(Q[j], (len(pts), 1)))
+        touch = (d < base[j] - tol).reshape(len(rays), len(t))
+        first = np.where(touch.any(axis=1), touch.argmax(axis=1), 0)  # 0: never, or already at the start
+        n_first = n.reshape(len(rays), len(t), 3)[np.arange(len(rays)), first]
+        return (first > 0) & (n_first @ -motion >= cone)
+
+    idx, nrm, sup, dep = [], [], [], []
+    for j in range(1, len(P)):
+        if not follows[j] or np.linalg.norm(P[j] - P[j - 1]) < 1e-12:
+            continue
+        lost = free[j - 1] - free[j]  # (K,) the band of offsets the part stops allowing between the probes
+        rays = np.flatnonzero(lost > 2.0 * tol)
+        if len(rays) == 0:
+            continue
+        # Offsets into the band at halving fractions of it; then the boundary bisected between the largest
+        # that slides off and the smallest that catches (a lead-in slides small overlaps, catches large ones).
+        fractions = 0.5 ** np.arange(LEDGE_TRIALS)[::-1]  # (f,) small to 1
+        hit = np.stack([caught(j, rays, free[j, rays] + f * lost[rays]) for f in fractions], axis=1)  # (r, f)
+        for a in np.flatnonzero(hit.any(axis=1)):
+            b = int(hit[a].argmax())
+            lo = free[j, rays[a]] + (fractions[b - 1] if b > 0 else 0.0) * lost[rays[a]]
+            hi = free[j, rays[a]] + fractions[b] * lost[rays[a]]
+            while hi - lo > 0.01 * float(clearance_m):
+                mid = 0.5 * (lo + hi)
+                if caught(j, rays[a : a + 1], np.array([mid]))[0]:
+                    hi = mid
+                else:
+                    lo = mid
+            idx.append(int(ends[j]))
+            nrm.append(u[rays[a]])
+            sup.append(lo)
+            dep.append(float(-P[j, 2]))
+    if not idx:
+        return empty
+    return Ledges(np.array(idx), np.array(nrm), np.array(sup), np.array(dep))
+
+
+@lru_cache(maxsize=32)
+def _cached_ledges(geoms_json: str, path_json: str, clearance_m: float, friction: float) -> Ledges:
+    path = np.array(json.loads(path_json))
+    return probe_ledges(json.loads(geoms_json), path[:, :3], path[:, 3:], clearance_m, friction)
+
+
+def ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndarray, clearance_m: float,
+           friction: float) -> Ledges:
+    """:func:`probe_ledges` of the geoms with the cell's lead-in, cached per process by geometry and path."""
+    from agile_core.collision import geoms_key
+    from agile_core.lead_in import with_lead_in
+
+    path = json.dumps(np.column_stack([positions_m, quats_wxyz]).tolist())
+    return _cached_ledges(geoms_key(with_lead_in(geoms)), path, float(clearance_m), float(friction))

@@ -113,6 +113,7 @@ class Candidate:
     feasible: bool = True
     reasons: list[str] = field(default_factory=list)
     offset_m: np.ndarray | None = None  # (n, 3) expected displacement of the tip off its path, world (e.g. a stall)
+    fail_share: np.ndarray | None = None  # (n,) share of parts on which it has been stopped off its path by each point
 
     @property
     def name(self) -> str:

@@ -27,8 +27,10 @@ def _geom_xml(g: dict, suffix: str, rgba: str) -> str:
 
 
 def mesh_assets_xml(geoms: list[dict]) -> str:
-    """``<asset>`` with one mesh per mesh geom (named like the geom, shared by every copy), or ""."""
-    meshes = "".join(f'<mesh name="{g["name"]}" file="{g["mesh_file"]}"/>' for g in geoms if g["type"] == "mesh")
+    """``<asset>`` with one mesh per mesh geom (named like the geom, shared by every copy; from its file or its
+    inline ``vertices_m``), or ""."""
+    meshes = "".join(f'<mesh name="{g["name"]}" vertex="{_fmt(np.ravel(g["vertices_m"]))}"/>' if "vertices_m" in g
+                     else f'<mesh name="{g["name"]}" file="{g["mesh_file"]}"/>' for g in geoms if g["type"] == "mesh")
     return f"<asset>{meshes}</asset>" if meshes else ""
 
 

@@ -45,8 +45,9 @@ def predicted_hold_n(real, run, axis_world: np.ndarray, R_world_part: np.ndarray
     # The command is planned for the measured part; the true part sits at +d in the measured frame.
     e = -R_world_part @ (np.asarray(run.localization_mm) * 1e-3) + np.asarray(run.robot_offset_mm) * 1e-3
     along = float(e @ axis_world)  # > 0: the part sits closer than measured
-    lateral = R_world_part[:, :2].T @ e + real.sources["trail_xy_mm"][-1] * 1e-3  # (2,) the fit's frame: part x, y
-    return float(hold_force_n(real, lateral[None], np.array([along]))[0])
+    approach = R_world_part[:, :2].T @ e  # (2,) the fit's frame: part x, y
+    lateral = approach + real.sources["trail_xy_mm"][-1] * 1e-3
+    return float(hold_force_n(real, lateral[None], np.array([along]), approach[None])[0])
 
 
 def family(model: str) -> str:

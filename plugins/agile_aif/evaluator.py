@@ -18,7 +18,7 @@ from agile_aif import efe
 from agile_aif.discretize import PLANE_COORDS, Windows, edge_floor, make_windows
 from agile_core.errors import ConfigError
 from agile_core.deviation import probability_of_best
-from agile_core.evaluation import check_candidate, check_nominal
+from agile_core.evaluation import check_candidate, check_fail_share, check_nominal
 from agile_core.interfaces import Candidate, EvaluationContext, NominalPath, Score, StepScores
 
 DEFAULTS: dict[str, Any] = {
@@ -244,6 +244,7 @@ class AifEvaluator:
                               f"the robot does not follow the path")
         idx = [i for i in idx if i not in outside]
         dxs = [checked[i][0] for i in idx]
+        fails = [check_fail_share(candidates[i], n, self.name) for i in idx]
         real = [pos if checked[i][1] is None else checked[i][1] for i in idx]
         R = len(idx)
         if R == 0:
@@ -251,7 +252,8 @@ class AifEvaluator:
         # Robots in blocks of at most ROBOT_BLOCK_COLUMNS 1-D problems × steps (the cost is linear in robots).
         block = max(1, ROBOT_BLOCK_COLUMNS // (3 * win.n_steps))
         parts = [
-            self._compute_block(win, real[a : a + block], dxs[a : a + block], beliefs) for a in range(0, R, block)
+            self._compute_block(win, real[a : a + block], dxs[a : a + block], fails[a : a + block], beliefs)
+            for a in range(0, R, block)
         ]
         if len(parts) == 1:
             G, risk, amb, marginals = parts[0]
@@ -273,7 +275,8 @@ class AifEvaluator:
         Δx then has few distinct widths, each one table and one product (the blur changes < 1e-3 relative)."""
         return np.exp(np.round(np.log(np.maximum(sig, 1e-300)) / WIDTH_LOG_STEP) * WIDTH_LOG_STEP)
 
-    def _compute_block(self, win: Windows, real: list[np.ndarray], dxs: list[np.ndarray], beliefs: bool):
+    def _compute_block(self, win: Windows, real: list[np.ndarray], dxs: list[np.ndarray],
+                       fails: list[np.ndarray | None], beliefs: bool):
         R = len(real)
         N, M, c = win.state_cells, win.obs_cells, win.cell_size_m
         A = self.A(Grid(c, N, M, win.block_cells))
@@ -323,6 +326,11 @@ class AifEvaluator:
         for p, (du, dv) in enumerate(PLANE_COORDS):
             risk[:, p], amb[:, p] = efe.plane_efe([x[:, du] for x in parts], [x[:, dv] for x in parts], M,
                                                   self.preference_cost_nats, lnZ=self._ln_norm(win, p))
+        if self.preference_cost_nats is not None and any(f is not None for f in fails):
+            # The share of parts on which the object has been stopped off its path (caught on a ledge) is
+            # observed outside the preferred cell with certainty: λ per step and plane (the preference's cost).
+            f = np.stack([np.zeros(len(dxs[0])) if x is None else x for x in fails])  # (R, n)
+            risk += self.preference_cost_nats * win.resample(f.T).T[:, None, 1:]
         marginals = None
         if beliefs:
             marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))

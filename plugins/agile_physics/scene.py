@@ -31,12 +31,13 @@ import numpy as np
 from agile_core.deviation import CONTACT_FRICTION
 from agile_core.errors import ConfigError
 from agile_core.geometry import quat_wxyz_from_matrix
+from agile_core.lead_in import LEAD_IN_CHAMFER_M, chamfered_vertices
 from agile_physics.quiet import import_robosuite
 
 HAND_BODY = "right_hand"  # robosuite's end-effector body of every single-arm manipulator
 PREFIX = "robot0_"
 DEFAULT_FRICTION = CONTACT_FRICTION  # object/part sliding friction: the one figure the deviation model also uses
-DEFAULT_CHAMFER_M = 0.001  # 45° lead-in on the object's tip edge: errors up to ~1 mm are guided into the fit
+DEFAULT_CHAMFER_M = LEAD_IN_CHAMFER_M  # the one figure the deviation model's ledge probe also uses
 
 _GEOM_TYPES = {
     "box": mujoco.mjtGeom.mjGEOM_BOX,
@@ -99,39 +100,10 @@ def robosuite_robot(model_name: str):
     return cls(idn=0)
 
 
-def _chamfered_vertices(g: dict, chamfer_m: float) -> np.ndarray | None:
-    """Vertices (k, 3) of the convex hull of a tip geom with a 45° chamfer on its bottom edge, or None.
-
-    Only an axis-aligned cylinder or box whose bottom face lies on the object
-    tip plane (z = 0) is chamfered; anything else keeps its primitive.
-    """
-    if chamfer_m <= 0 or g["type"] not in ("cylinder", "box"):
-        return None
-    if not np.allclose(g.get("quat_wxyz", [1, 0, 0, 0]), [1, 0, 0, 0], atol=1e-9):
-        return None
-    pos = np.asarray(g.get("pos_m", [0, 0, 0]), dtype=float)
-    half_z = g["size_m"][1] if g["type"] == "cylinder" else g["size_m"][2]
-    if abs(pos[2] - half_z) > 1e-9:
-        return None
-    c = min(chamfer_m, 0.5 * half_z)
-    if g["type"] == "cylinder":
-        r = g["size_m"][0]
-        c = min(c, 0.5 * r)
-        phi = np.linspace(0, 2 * np.pi, 32, endpoint=False)
-        ring = lambda radius, z: np.stack([radius * np.cos(phi), radius * np.sin(phi), np.full_like(phi, z)], 1)
-        rings = [ring(r - c, 0.0), ring(r, c), ring(r, 2 * half_z)]
-    else:
-        hx, hy = g["size_m"][0], g["size_m"][1]
-        c = min(c, 0.5 * hx, 0.5 * hy)
-        rect = lambda ax, ay, z: np.array([[sx * ax, sy * ay, z] for sx in (-1, 1) for sy in (-1, 1)])
-        rings = [rect(hx - c, hy - c, 0.0), rect(hx, hy, c), rect(hx, hy, 2 * half_z)]
-    return np.vstack(rings) + [pos[0], pos[1], 0.0]
-
-
 def _add_geoms(spec, body, geoms: list[dict], contype: int, conaffinity: int, friction: float, rgba,
                chamfer_m: float = 0.0) -> None:
     for i, g in enumerate(geoms):
-        verts = _chamfered_vertices(g, chamfer_m)
+        verts = chamfered_vertices(g, chamfer_m)
         if verts is not None:
             mesh_name = f"{body.name}_chamfered_{i}"
             spec.add_mesh(name=mesh_name, uservert=verts.ravel().tolist())
