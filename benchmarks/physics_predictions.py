@@ -2,7 +2,8 @@
 
 For every shipped task, all robots of ``robots/`` plus ``--robots-dir`` are allocated; for the robots named
 in ``--robots`` the script prints the rank of their G, G, the probability, and from the physical model's
-sources the predicted success (the share of parts it assembles), the stall's shortfall and the hold force
+sources the predicted success (the share of parts it assembles), the share that catches on a ledge on its way
+in, the stall's shortfall and the hold force
 at the assembled pose (a markdown table, as in docs/physics_prereg/). Then run
 ``benchmarks/physics_validation.py`` and compare.
 
@@ -29,8 +30,8 @@ def main() -> None:
     new = set(a.robots.split(","))
     cell = Cell(robots_dir=[a.robots_dir])
     print(f"| task | robot | G rank of {len(cell.robots)} | G | probability | predicted success "
-          f"| predicted stall short mm | predicted hold N |")
-    print("|---|---|---|---|---|---|---|---|")
+          f"| caught on a ledge | predicted stall short mm | predicted hold N |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for task in TASKS:
         run = cell.run(task)
         real = realize_details([r.spec for r in run.robots], run.paths, run.models, "physical",
@@ -42,9 +43,10 @@ def main() -> None:
             if rep.name in new and rep.score is not None:
                 s = x.sources
                 print(f"| {task} | {rep.name} | {rank[rep.name]} | {rep.score:.1f} | {rep.probability:.3f} "
-                      f"| {s.get('predicted_success', 1.0):.2f} | {s.get('stall_short_mm', 0.0):.2f} "
+                      f"| {s.get('predicted_success', 1.0):.2f} | {s.get('caught_share', [0.0])[-1]:.2f} "
+                      f"| {s.get('stall_short_mm', 0.0):.2f} "
                       f"| {s['hold_force_n'][-1]:.3f} |")
-        print(f"| {task} | (chosen) | {order[0].name if order else '-'} | | | | | |")
+        print(f"| {task} | (chosen) | {order[0].name if order else '-'} | | | | | | |")
 
 
 if __name__ == "__main__":
