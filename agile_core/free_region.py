@@ -161,6 +161,13 @@ def _free_lengths(collider, starts: np.ndarray, quats: np.ndarray, u: np.ndarray
     return out.reshape(P, K)
 
 
+def _goes_in(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the path segment a -> b (part frame) goes into the part along its axis, past the mouth."""
+    step = b - a
+    length = float(np.linalg.norm(step))
+    return length > 1e-9 and -step[2] >= AXIAL_MOTION_COS * length and b[2] < 0.0
+
+
 def probe_ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndarray, clearance_m: float,
                  friction: float) -> Ledges:
     """Where the object, offset across its motion, catches on the part on the way in (part frame).
@@ -177,17 +184,32 @@ def probe_ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndar
     phi = np.arange(N_DIRECTIONS) * (2.0 * np.pi / N_DIRECTIONS)
     u = np.stack([np.cos(phi), np.sin(phi)], axis=1)  # (K, 2)
     samples, seg_end, follows = [], [], []  # follows: the sample continues the previous one's way in
+    going, travelled = False, 0.0  # in a run of going-in segments; along it since its last probe
     for i in range(1, len(p)):
         step = p[i] - p[i - 1]
         length = float(np.linalg.norm(step))
-        if length < 1e-9 or -step[2] < AXIAL_MOTION_COS * length or p[i, 2] >= 0.0:
-            continue  # not going in, or still above the part's mouth
-        m = max(1, int(np.ceil(length / LEDGE_STEP_M)))
-        joined = bool(seg_end) and seg_end[-1] == i - 1  # the previous segment went in too: share its end
-        for f in np.arange(1 if joined else 0, m + 1) / m:
-            follows.append(f > 0 or joined)
-            samples.append(p[i - 1] + f * step)
+        if length < 1e-9:
+            continue  # a turn on the spot (a screw's spin) neither breaks a run nor probes
+        if not _goes_in(p[i - 1], p[i]):
+            going = False  # not going in, or still above the part's mouth
+            continue
+        if not going:
+            samples.append(p[i - 1])
             seg_end.append(i)
+            follows.append(False)
+            going, travelled = True, 0.0
+        # Probes every LEDGE_STEP_M along the run (a screw's many short steps share them) and at its end.
+        marks = np.arange(LEDGE_STEP_M - travelled, length + 1e-12, LEDGE_STEP_M)  # in (0, length]
+        for f in marks / length:
+            samples.append(p[i - 1] + f * step)
+            seg_end.append(i)  # the first path point at or past the probe
+            follows.append(True)
+        travelled = travelled + length if len(marks) == 0 else length - marks[-1]
+        last = next((j for j in range(i + 1, len(p)) if np.linalg.norm(p[j] - p[j - 1]) >= 1e-9), None)
+        if (last is None or not _goes_in(p[last - 1], p[last])) and travelled > 1e-12:
+            samples.append(p[i])
+            seg_end.append(i)
+            follows.append(True)
     empty = Ledges(np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0), np.zeros(0))
     if len(samples) < 2:
         return empty
@@ -225,20 +247,20 @@ def probe_ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndar
         # that slides off and the smallest that catches (a lead-in slides small overlaps, catches large ones).
         fractions = 0.5 ** np.arange(LEDGE_TRIALS)[::-1]  # (f,) small to 1
         hit = np.stack([caught(j, rays, free[j, rays] + f * lost[rays]) for f in fractions], axis=1)  # (r, f)
-        for a in np.flatnonzero(hit.any(axis=1)):
-            b = int(hit[a].argmax())
-            lo = free[j, rays[a]] + (fractions[b - 1] if b > 0 else 0.0) * lost[rays[a]]
-            hi = free[j, rays[a]] + fractions[b] * lost[rays[a]]
-            while hi - lo > 0.01 * float(clearance_m):
-                mid = 0.5 * (lo + hi)
-                if caught(j, rays[a : a + 1], np.array([mid]))[0]:
-                    hi = mid
-                else:
-                    lo = mid
-            idx.append(int(ends[j]))
-            nrm.append(u[rays[a]])
-            sup.append(lo)
-            dep.append(float(-P[j, 2]))
+        some = np.flatnonzero(hit.any(axis=1))
+        if len(some) == 0:
+            continue
+        rays, b = rays[some], hit[some].argmax(axis=1)
+        lo = free[j, rays] + np.where(b > 0, fractions[np.maximum(b - 1, 0)], 0.0) * lost[rays]
+        hi = free[j, rays] + fractions[b] * lost[rays]
+        while np.max(hi - lo) > 0.01 * float(clearance_m):
+            mid = 0.5 * (lo + hi)
+            c = caught(j, rays, mid)
+            hi, lo = np.where(c, mid, hi), np.where(c, lo, mid)
+        idx += [int(ends[j])] * len(rays)
+        nrm += list(u[rays])
+        sup += list(lo)
+        dep += [float(-P[j, 2])] * len(rays)
     if not idx:
         return empty
     return Ledges(np.array(idx), np.array(nrm), np.array(sup), np.array(dep))
