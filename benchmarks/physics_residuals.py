@@ -5,11 +5,14 @@ localization error and the robot's offset it drew (common random numbers), so th
 evaluated on exactly those errors (``agile_core.deviation.hold_force_n``): the error ``e`` across the fit's
 axis plus the robot's friction trail behind the path's last motion on the wall, ``k · max(0, |e| − c_r)``, and
 in quadrature the seat's push ``max(F_ax, k (z − g))`` of a part that sits ``z`` closer along the axis than
-measured (``F_ax`` the model's stall force at that command, ``g`` the seat gap), a predicted jam marked. Per
-robot it prints the measured and predicted success rates and median hold forces, the ratio of the mean
-measured to the mean predicted force and the per-run Pearson r (both over the runs both assemble); per arm family the median ratio (a family the model
-under-predicts everywhere shows a ratio above the others); and per task Kendall's τ-b of the per-run-median prediction against the physics ranking (success
-first, then median hold force) next to the τ-b of G that ``physics_validation.py`` reports.
+measured (``F_ax`` the model's stall force at that command, ``g`` the seat gap), a predicted jam or a catch on
+a ledge on the way in (for that run's lateral error) marked. Per robot it prints the measured and predicted
+success rates and median hold forces, the ratio of the mean measured to the mean predicted force and the
+per-run Pearson r (both over the runs both assemble); per arm family the median ratio (a family the model
+under-predicts everywhere shows a ratio above the others); per task, run by run, how many failed runs the model
+predicts to fail and how many successful ones it calls failed, and Kendall's τ-b of the per-run-median prediction
+against the physics ranking (success first, then median hold force) next to the τ-b of G that
+``physics_validation.py`` reports.
 
 The runs come from ``physics_validation.py``'s cache (``--cache``): run that first with the same ``--runs``
 and ``--seed``; a robot without cached runs is simulated here (and cached).
@@ -66,6 +69,7 @@ def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
     sims = simulate_cell(run, runs=args.runs, seed=args.seed, options=PhysicsOptions(), nominal=nominal, simulate=sim)
     axis = np.asarray(fit.axis_world, dtype=float)
     rows = []
+    runs = {"failed_predicted": 0, "failed_missed": 0, "succeeded_called_failed": 0, "succeeded": 0}
     for robot, path, r, s, score in zip(run.robots, run.paths, real, sims, run.scores):
         ok = s.ok_runs()
         if not ok or path is None:
@@ -73,7 +77,12 @@ def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
         pred = np.array([predicted_hold_n(r, x, axis, run.T_world_part[:3, :3]) for x in ok])
         meas = np.array([x.hold_contact_force_n for x in ok])
         finite = np.isfinite(pred)  # the run's part assembled in the model
-        both = finite & np.array([x.success for x in ok])
+        success = np.array([x.success for x in ok])
+        both = finite & success
+        runs["failed_predicted"] += int(np.sum(~success & ~finite))
+        runs["failed_missed"] += int(np.sum(~success & finite))
+        runs["succeeded_called_failed"] += int(np.sum(success & ~finite))
+        runs["succeeded"] += int(np.sum(success))
         corr = (float(np.corrcoef(pred[both], meas[both])[0, 1])
                 if both.sum() > 2 and np.std(pred[both]) > 0 and np.std(meas[both]) > 0 else None)
         rows.append({"robot": robot.spec.name, "family": family(robot.spec.model),
@@ -97,7 +106,7 @@ def task_residuals(task_name: str, args, sim: CachedSimulator) -> dict:
     return {"task": task_name, "rows": rows, "policy_sha256": nominal.policy_sha256[:12],
             "tau_predicted_hold": float(kendalltau(pred_rank, phys).statistic),
             "tau_G": float(kendalltau([x["G"] for x in rows], phys).statistic),
-            "family_ratio": {k: float(np.median(v)) for k, v in sorted(fam.items())}}
+            "family_ratio": {k: float(np.median(v)) for k, v in sorted(fam.items())}, "runs": runs}
 
 
 def main() -> None:
@@ -127,6 +136,9 @@ def main() -> None:
         fams = ", ".join(f"{k} {v:.2f}" for k, v in d["family_ratio"].items())
         print(f"\nmeasured/predicted by family (median over its robots): {fams}; τ-b of the per-run-median prediction "
               f"{d['tau_predicted_hold']:+.2f} (of G {d['tau_G']:+.2f})")
+        n = d["runs"]
+        print(f"run by run: of {n['failed_predicted'] + n['failed_missed']} failed runs the model predicts "
+              f"{n['failed_predicted']}; of {n['succeeded']} successful runs it calls {n['succeeded_called_failed']} failed")
     print(f"\n{sim.misses} robots simulated, {sim.hits} from the cache", file=sys.stderr)
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
