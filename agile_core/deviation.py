@@ -627,7 +627,7 @@ def physical_realization(
     tilt the tool trails with as it goes in (at the assembled posture); ``lateral_friction_n`` (n,) the
     friction force that resists moving the tip across the axis (its dead band: where in it the joints stick
     is unknown, :data:`FRICTION_STATE_PER_BAND`); ``moving_lag_m`` (n, 2) where the moving joints' friction
-    holds the tip across the fit's axis (the fit's lateral frame), against the fit's ``ledges``.
+    holds the tip across the fit's axis (the fit's lateral frame; read at the ``ledges``' points only).
     """
     trail_xy = np.asarray(trail_m, dtype=float)
     if trail_xy.ndim == 1:  # lengths only (a round fit: the direction does not matter)
@@ -806,9 +806,12 @@ def realize_details(
                 moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
                 lag = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
-                    # While the tip moves, the whole friction wrench lags it, across the motion too.
-                    w_move = friction_lag_wrench(J_tip, f, move, M)  # (n, 6)
-                    lag = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
+                    # While the tip moves, the whole friction wrench lags it, across the motion too (needed at
+                    # the ledges' points only; nan elsewhere).
+                    at = np.unique(fit.ledges.path_index)
+                    w_move = friction_lag_wrench(J_tip[at], f, move[at], None if M is None else M[at])  # (a, 6)
+                    lag = np.full((n, 2), np.nan)
+                    lag[at] = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T
                 r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
                                          tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2),

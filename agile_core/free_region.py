@@ -123,7 +123,6 @@ def lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m:
 # touch is a ledge when MuJoCo's contact normal lies within the friction cone of the motion.
 LEDGE_STEP_M = 5e-4  # along the way in, the free stretch is probed this far apart
 LEDGE_SUBSTEPS = 16  # ... and a lost band is swept in this many steps (31 µm; smaller overlaps slide off)
-LEDGE_TRIALS = 10  # offsets into a lost band at 1, 1/2 … 1/512 of it, before its boundary is bisected
 AXIAL_MOTION_COS = 0.9  # a path segment counts as going in when it moves at least this much along the axis
 
 
@@ -243,16 +242,13 @@ def probe_ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndar
         rays = np.flatnonzero(lost > 2.0 * tol)
         if len(rays) == 0:
             continue
-        # Offsets into the band at halving fractions of it; then the boundary bisected between the largest
-        # that slides off and the smallest that catches (a lead-in slides small overlaps, catches large ones).
-        fractions = 0.5 ** np.arange(LEDGE_TRIALS)[::-1]  # (f,) small to 1
-        hit = np.stack([caught(j, rays, free[j, rays] + f * lost[rays]) for f in fractions], axis=1)  # (r, f)
-        some = np.flatnonzero(hit.any(axis=1))
-        if len(some) == 0:
+        # An offset at the band's far edge either catches or slides; where it catches, the boundary between
+        # the band's near edge (free: it slides along) and it is bisected (a lead-in slides small overlaps).
+        edge = caught(j, rays, free[j - 1, rays].copy())
+        if not edge.any():
             continue
-        rays, b = rays[some], hit[some].argmax(axis=1)
-        lo = free[j, rays] + np.where(b > 0, fractions[np.maximum(b - 1, 0)], 0.0) * lost[rays]
-        hi = free[j, rays] + fractions[b] * lost[rays]
+        rays = rays[edge]
+        lo, hi = free[j, rays].copy(), free[j - 1, rays].copy()
         while np.max(hi - lo) > 0.01 * float(clearance_m):
             mid = 0.5 * (lo + hi)
             c = caught(j, rays, mid)
