@@ -550,13 +550,13 @@ def jam_note(sources: dict) -> str:
             f"a stiffer setting or an arm with less joint friction inserts")
 
 
-def catch_note(sources: dict, fit: Fit) -> str:
+def catch_note(sources: dict, ledges: Ledges) -> str:
     """The reason a robot is predicted to catch on a ledge on its way in, in the user's units."""
     share = sources["caught_share"]
     i = int(np.argmax(np.diff(share, prepend=0.0)))  # the path point where most parts catch
-    j = int(np.flatnonzero(fit.ledges.path_index == i)[0])
+    j = int(np.flatnonzero(ledges.path_index == i)[0])
     lag = sources["moving_lag_xy_mm"][i]
-    return (f"predicted to catch on a ledge {fit.ledges.depth_m[j] * 1e3:.3g} mm into the part on {share[-1]:.0%} of "
+    return (f"predicted to catch on a ledge {ledges.depth_m[j] * 1e3:.3g} mm into the part on {share[-1]:.0%} of "
             f"parts: while it goes in, its joints' friction holds the tip ({lag[0]:+.2f}, {lag[1]:+.2f}) mm off its "
             f"path across the fit (part x, y), toward a face across the motion; a stiffer setting, an arm with less "
             f"joint friction or another posture passes")
@@ -820,8 +820,9 @@ def realize_details(
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
                         r.sources["note"] = jam_note(r.sources)
-                    if r.fail_share is not None and r.fail_share[-1] >= JAM_NOTE_SHARE:
-                        r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), catch_note(r.sources, fit)) if x)
+                    if r.fail_share is not None and r.fail_share[-1] >= JAM_NOTE_SHARE and fit and fit.ledges:
+                        note = catch_note(r.sources, fit.ledges)
+                        r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), note) if x)
                 if M is None and J.shape[2] > 6:
                     r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), NO_INERTIA_NOTE) if x)
             out.append(r)
