@@ -808,8 +808,10 @@ def realize_details(
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
                     # While the tip moves, the whole friction wrench lags it, across the motion too (needed at
                     # the ledges' points only; nan elsewhere).
-                    at = np.unique(fit.ledges.path_index)
-                    w_move = friction_lag_wrench(J_tip[at], f, move[at], None if M is None else M[at])  # (a, 6)
+                    at = np.unique(fit.ledges.path_index)  # each the end of the segment that reaches its ledge
+                    p_obj = path.T_world_object[:, :3, 3]
+                    seg = _unit(p_obj[at] - p_obj[np.maximum(at - 1, 0)], "the motion onto a ledge")
+                    w_move = friction_lag_wrench(J_tip[at], f, seg, None if M is None else M[at])  # (a, 6)
                     lag = np.full((n, 2), np.nan)
                     lag[at] = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T
                 r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
