@@ -128,3 +128,29 @@ def test_arms_whose_moving_friction_drags_the_plug_toward_the_latch_are_predicte
     assert max(share["panda"], share["ur5e"], share["iiwa"]) < 0.1
     reasons = {r.name: " ".join(r.reasons) for r in run.report.robots}
     assert "catch on a ledge" in reasons["sawyer"] and "jam" not in reasons["sawyer"]
+
+
+def _box(name, body, half_mm, pos_mm):
+    return {"name": name, "body": body, "type": "box", "size_m": [v * MM for v in half_mm],
+            "pos_m": [v * MM for v in pos_mm], "quat_wxyz": [1.0, 0.0, 0.0, 0.0]}
+
+
+@pytest.mark.parametrize("margin_mm, tab_height_mm", [(0.3, 4.0), (0.8, 7.0)])
+def test_a_tab_over_a_ledge_is_found_at_the_geometry_s_margin_and_depth(margin_mm, tab_height_mm):
+    """Any geometry, not the shipped connector: a plug with a tab on +x going straight down past a ledge whose
+    inner face is ``margin`` beyond the tab; nothing else to touch. The ledge faces the motion along +x only."""
+    tab_out = 5.0  # the tab's outer face, mm from the plug's axis
+    geoms = [_box("plug", "object", [3, 3, 8], [0, 0, 8]),
+             _box("tab", "object", [1, 1.5, 1], [tab_out - 1, 0, tab_height_mm + 1]),
+             _box("ledge", "part", [2, 4, 1], [tab_out + margin_mm + 2, 0, -1])]
+    z = np.linspace(10.0, -10.0, 21) * MM
+    path = np.column_stack([np.zeros_like(z), np.zeros_like(z), z])
+    L = ledges(geoms, path, np.tile([1.0, 0, 0, 0], (len(z), 1)), 0.2 * MM, 0.3)  # with the lead-in
+    assert not np.any(L.normals[:, 0] < -0.5)
+    tab = (L.normals[:, 0] > 0.99) & (L.depth_m > 1.0 * MM)
+    assert L.support_m[tab].min() == pytest.approx(margin_mm * MM, abs=0.04 * MM)
+    assert tab_height_mm * MM <= L.depth_m[tab].min() <= (tab_height_mm + 0.5) * MM
+    # ... and the plug's own chamfered tip lands on the ledge's top beyond its lead-in when offset that far
+    mouth = (L.normals[:, 0] > 0.99) & (L.depth_m <= 1.0 * MM)
+    plug_gap = tab_out + margin_mm - 3.0
+    assert L.support_m[mouth].min() == pytest.approx((plug_gap + LEAD_IN_CHAMFER_M / MM) * MM, abs=0.05 * MM)
