@@ -554,12 +554,16 @@ def catch_note(sources: dict, ledges: Ledges) -> str:
     """The reason a robot is predicted to catch on a ledge on its way in, in the user's units."""
     share = sources["caught_share"]
     i = int(np.argmax(np.diff(share, prepend=0.0)))  # the path point where most parts catch
-    j = int(np.flatnonzero(ledges.path_index == i)[0])
-    lag = sources["moving_lag_xy_mm"][i]
+    lag = sources["moving_lag_xy_mm"][i] * 1e-3
+    rows = np.flatnonzero(ledges.path_index == i)
+    j = rows[np.argmin(ledges.support_m[rows] - ledges.normals[rows] @ lag)]  # the nearest ledge there
+    n = ledges.normals[j]
+    sigma = float(np.hypot(sources["localization_sigma_mm"], sources["repeatability_sigma_mm"]))
     return (f"predicted to catch on a ledge {ledges.depth_m[j] * 1e3:.3g} mm into the part on {share[-1]:.0%} of "
-            f"parts: while it goes in, its joints' friction holds the tip ({lag[0]:+.2f}, {lag[1]:+.2f}) mm off its "
-            f"path across the fit (part x, y), toward a face across the motion; a stiffer setting, an arm with less "
-            f"joint friction or another posture passes")
+            f"parts: a face across its way in {ledges.support_m[j] * 1e3:.2f} mm off its path toward part "
+            f"({n[0]:+.2f}, {n[1]:+.2f}); its joints' friction drags the tip {float(n @ lag) * 1e3:+.2f} mm toward it "
+            f"while it moves, the part's error and its repeatability (σ {sigma:.2f} mm) the rest; less joint "
+            f"friction, a stiffer setting, another posture or a better part localization catches less")
 
 
 NO_INERTIA_NOTE = ("no joint_inertia_kgm2(q) in the robot model: the friction of this redundant arm is split "
