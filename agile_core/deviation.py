@@ -814,7 +814,10 @@ def realize_details(
                     # the ledges' points only; nan elsewhere).
                     at = np.unique(fit.ledges.path_index)  # each the end of the segment that reaches its ledge
                     p_obj = path.T_world_object[:, :3, 3]
-                    seg = _unit(p_obj[at] - p_obj[np.maximum(at - 1, 0)], "the motion onto a ledge")
+                    seg = p_obj[at] - p_obj[np.maximum(at - 1, 0)]
+                    long = np.linalg.norm(seg, axis=1, keepdims=True)
+                    # where the solved path does not move there (an unreachable robot), the direction of its motion
+                    seg = np.where(long > 1e-9, seg / np.maximum(long, 1e-300), move[at])
                     w_move = friction_lag_wrench(J_tip[at], f, seg, None if M is None else M[at])  # (a, 6)
                     lag = np.full((n, 2), np.nan)
                     lag[at] = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T
