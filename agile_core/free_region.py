@@ -119,8 +119,8 @@ def lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m:
 # A compliant tip offset across its motion slides along a wall (the wall's push is across the motion) but
 # stops on a ledge (a face across the motion: the push is against it, inside the friction cone). Going in,
 # the free stretch across the motion shrinks where the part starts to constrain the object; where it shrinks,
-# offsets in the lost band are tried by sweeping the object along the motion until it first touches, and the
-# touch is a ledge when MuJoCo's contact normal lies within the friction cone of the motion.
+# the object offset into the lost band is swept along the motion until it first touches, and the touch is a
+# ledge when MuJoCo's contact normal lies within the friction cone of the motion.
 LEDGE_STEP_M = 5e-4  # along the way in, the free stretch is probed this far apart
 LEDGE_SUBSTEPS = 16  # ... and a lost band is swept in this many steps (31 µm; smaller overlaps slide off)
 AXIAL_MOTION_COS = 0.9  # a path segment counts as going in when it moves at least this much along the axis
