@@ -18,7 +18,7 @@ import numpy as np
 from agile_core import boundary
 from agile_core.assign import assign, unassigned_reasons
 from agile_core.deviation import (Fit, ALIASES, CONTACT_FRICTION, DEFAULT_LOCALIZATION_MM, DEFAULT_MODEL,
-                                  MODELS as REALIZATIONS, LateralRegion, Ledges, outcome_samples, realize_details, reference_dx_m)
+                                  MODELS as REALIZATIONS, LateralRegion, outcome_samples, realize_details, reference_dx_m)
 from agile_core.errors import AgileError, PluginError, UnknownNameError, UsageError
 from agile_core.free_region import ledges, lateral_region
 from agile_core.geometry import parse_target_pose, yaw_deg
@@ -89,31 +89,23 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
     T_pa = np.asarray(boundary.call_plugin(f"task '{task.name}' T_part_assembled", lambda: task.T_part_assembled))
     tol = float(boundary.call_plugin(f"task '{task.name}' success_tolerance_m", lambda: task.success_tolerance_m))
     R_world_part = np.asarray(T_world_part, dtype=float)[:3, :3]
+    region = ledges_in = None
+    if np.isfinite(clearance_m) and clearance_m > 0:  # what the task's geometry allows, probed (free_region)
+        geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
+        region = fit_region(geoms, T_pa, clearance_m, tol)
+        ledges_in = ledges(geoms, nominal_part.positions_m, nominal_part.quats_wxyz, clearance_m, CONTACT_FRICTION)
     return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
                radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
                axis_world=-R_world_part[:, 2], seat_gap_m=seat_gap_m(task),
-               region=fit_region(task, T_pa, clearance_m, tol), lateral_axes_world=R_world_part[:, :2].T.copy(),
-               ledges=fit_ledges(task, nominal_part, clearance_m))
+               region=region, lateral_axes_world=R_world_part[:, :2].T.copy(), ledges=ledges_in)
 
 
-def fit_ledges(task, nominal_part: NominalPath, clearance_m: float) -> Ledges | None:
-    """Where the object catches on its way into the part (:func:`agile_core.free_region.probe_ledges`), or None
-    for a task without a clearance."""
-    if not (np.isfinite(clearance_m) and clearance_m > 0):
-        return None
-    geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
-    return ledges(geoms, nominal_part.positions_m, nominal_part.quats_wxyz, clearance_m, CONTACT_FRICTION)
-
-
-def fit_region(task, T_part_assembled: np.ndarray, clearance_m: float, success_tolerance_m: float
+def fit_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m: float, success_tolerance_m: float
                ) -> LateralRegion | None:
     """The fit's measured lateral free region at the hold (:mod:`agile_core.free_region`), None when it is round.
 
     A round fit (a bore, or one of 8 or more facets) keeps the disk of half the task's clearance.
     """
-    if not (np.isfinite(clearance_m) and clearance_m > 0):
-        return None
-    geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
     region = lateral_region(geoms, T_part_assembled, clearance_m, success_tolerance_m)
     if region.round_radius_m() is not None or not np.isfinite(region.support_m).any():
         return None  # round, or geometry the probe finds no room in (then the disk of the clearance, as before)

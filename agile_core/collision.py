@@ -107,16 +107,18 @@ class BatchCollider:
         k = len(pos_m)
         self._qpos[:k, :3] = pos_m + self.offsets_m[:k]
         self._qpos[:k, 3:] = quat_wxyz
-        self._qpos[k:, :3] = self.offsets_m[k:] + [0.0, 0.0, 0.5]
-        self._qpos[k:, 3:] = [1.0, 0.0, 0.0, 0.0]
+        self._park(np.arange(k, self.chunk))
+
+    def _park(self, copies: np.ndarray) -> None:
+        """These copies' objects 0.5 m above their part, where MuJoCo's broad phase pairs nothing."""
+        self._qpos[copies, :3] = self.offsets_m[copies] + [0.0, 0.0, 0.5]
+        self._qpos[copies, 3:] = [1.0, 0.0, 0.0, 0.0]
 
     def _check(self, pos_m: np.ndarray, quat_wxyz: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         k = len(pos_m)
         self._place(pos_m, quat_wxyz)
         if active is not None:  # the copies of the poses not asked for park too
-            idle = np.flatnonzero(~active)
-            self._qpos[idle, :3] = self.offsets_m[idle] + [0.0, 0.0, 0.5]
-            self._qpos[idle, 3:] = [1.0, 0.0, 0.0, 0.0]
+            self._park(np.flatnonzero(~active))
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
         out = np.zeros(self.chunk)

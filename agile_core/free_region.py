@@ -14,7 +14,7 @@ probe per task geometry, cached per process.
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from functools import lru_cache, partial
 
 import numpy as np
 
@@ -30,16 +30,22 @@ COPIES = 64  # scene copies per collision call (compiling grows with their squar
 BLOCKED_PER_CLEARANCE = 0.05  # penetration (share of the diametral clearance) that counts as touching
 
 
+def _bisect_boundary(as_hi, lo: np.ndarray, hi: np.ndarray, tol_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per ray, the bracket (lo, hi) of width ≤ ``tol_m`` where a state changes: ``as_hi(x)`` (r,) is True where
+    x is in the state of ``hi``."""
+    lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    while len(lo) and np.max(hi - lo) > tol_m:
+        mid = 0.5 * (lo + hi)
+        at_hi = as_hi(mid)
+        hi, lo = np.where(at_hi, mid, hi), np.where(at_hi, lo, mid)
+    return lo, hi
+
+
 def _bisect(collider, start, direction, lo, hi, blocked_at_lo: bool, tol_m: float, quat, depth_limit):
     """Per ray, the travel between lo (state ``blocked_at_lo``) and hi (the other state) where it changes."""
-    lo, hi = lo.copy(), hi.copy()
-    while np.max(hi - lo) > tol_m:
-        mid = 0.5 * (lo + hi)
-        blocked = collider.min_distance_m(start + mid[:, None] * direction, quat) < depth_limit
-        same = blocked == blocked_at_lo
-        lo = np.where(same, mid, lo)
-        hi = np.where(same, hi, mid)
-    return lo, hi
+    return _bisect_boundary(
+        lambda mid: (collider.min_distance_m(start + mid[:, None] * direction, quat) < depth_limit) != blocked_at_lo,
+        lo, hi, tol_m)
 
 
 def probe_lateral_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m: float,
@@ -151,12 +157,7 @@ def _free_lengths(collider, starts: np.ndarray, quats: np.ndarray, u: np.ndarray
     if ended.any():
         r = np.flatnonzero(ended)
         lo = np.where(first[r] > 0, steps[np.maximum(first[r] - 1, 0)], 0.0)
-        hi = steps[first[r]]
-        while np.max(hi - lo) > tol_m:
-            mid = 0.5 * (lo + hi)
-            blocked = collider.min_distance_m(start[r] + mid[:, None] * direction[r], quat[r]) < lim[r]
-            hi, lo = np.where(blocked, mid, hi), np.where(blocked, lo, mid)
-        out[r] = lo
+        out[r], _ = _bisect(collider, start[r], direction[r], lo, steps[first[r]], False, tol_m, quat[r], lim[r])
     return out.reshape(P, K)
 
 
@@ -248,11 +249,8 @@ def probe_ledges(geoms: list[dict], positions_m: np.ndarray, quats_wxyz: np.ndar
         if not edge.any():
             continue
         rays = rays[edge]
-        lo, hi = free[j, rays].copy(), free[j - 1, rays].copy()
-        while np.max(hi - lo) > 0.01 * float(clearance_m):
-            mid = 0.5 * (lo + hi)
-            c = caught(j, rays, mid)
-            hi, lo = np.where(c, mid, hi), np.where(c, lo, mid)
+        lo, _ = _bisect_boundary(partial(caught, j, rays), free[j, rays], free[j - 1, rays],
+                                 0.01 * float(clearance_m))
         idx += [int(ends[j])] * len(rays)
         nrm += list(u[rays])
         sup += list(lo)
