@@ -230,14 +230,36 @@ def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations:
     spring works in the null space that split leaves) and the friction it meets is ``Σ_j f_j |(J̄ w)_j|``
     (virtual work).
     """
+    k = translations.shape[1]
+    work = np.einsum("ndk,d->nk", np.abs(_joint_rates(J_tip, translations, tilts, M)),
+                     np.asarray(frictionloss_nm, dtype=float))
+    return work[:, :k], work[:, k:]
+
+
+def _joint_rates(J_tip: np.ndarray, translations: np.ndarray, tilts: np.ndarray, M: np.ndarray | None) -> np.ndarray:
+    """(n, dof, k + m) joint motion ``J̄ w`` per unit tip translation (n, k, 3), then per unit tilt (n, m, 3)."""
     n, k = translations.shape[:2]
     MinvJt, A = _task_split(J_tip, M)
     rhs = np.zeros((n, 6, k + tilts.shape[1]))
     rhs[:, :3, :k] = np.swapaxes(translations, 1, 2)
     rhs[:, 3:, k:] = np.swapaxes(tilts, 1, 2)
-    qdot = MinvJt @ np.linalg.solve(A, rhs)  # (n, dof, k + m)
-    work = np.einsum("ndk,d->nk", np.abs(qdot), np.asarray(frictionloss_nm, dtype=float))
-    return work[:, :k], work[:, k:]
+    return MinvJt @ np.linalg.solve(A, rhs)
+
+
+def planar_friction_band(J_tip: np.ndarray, frictionloss_nm: np.ndarray, axes: np.ndarray,
+                         M: np.ndarray | None = None, rotation: bool = False) -> np.ndarray:
+    """(n,) what joint friction resists, averaged over every direction in the plane of ``axes`` (n, 2, 3).
+
+    Friction resists a unit tip motion ``w(u)`` along ``u`` with ``h(u) = Σ_j f_j |(J̄ w(u))_j|``
+    (:func:`friction_terms`): the support function of the friction's dead band, which is not round. Its mean
+    over the unit directions ``u = a cos θ + b sin θ`` of the plane is the band's mean half-width, ``(2/π) Σ_j
+    f_j ‖((J̄ w(a))_j, (J̄ w(b))_j)‖`` -- the same for any orthonormal ``a, b`` spanning the plane (the mean of two
+    axes' ``h`` is not: it changes as the arm turns about the axis). ``rotation``: tilts about ``u`` (the tip
+    held) instead of translations along it; N, or N·m with ``rotation``.
+    """
+    none = np.zeros((len(axes), 0, 3))
+    qdot = _joint_rates(J_tip, none, axes, M) if rotation else _joint_rates(J_tip, axes, none, M)  # (n, dof, 2)
+    return (2.0 / np.pi) * np.linalg.norm(qdot, axis=2) @ np.asarray(frictionloss_nm, dtype=float)
 
 
 def friction_lag_wrench(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray,
@@ -798,8 +820,10 @@ def realize_details(
                 # under a spring); across the fit's axis that lag is a lateral error, along it the stall's F_a.
                 move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
                 across_axis = lateral_basis(d)  # (n, 2, 3)
-                forces, torques = friction_terms(J_tip, f, np.concatenate([np.stack([move, d], axis=1), across_axis],
-                                                                          axis=1), across_axis, M)
+                forces, _ = friction_terms(J_tip, f, np.stack([move, d], axis=1), np.zeros((n, 0, 3)), M)
+                # the friction's dead band across the axis, and against tilting the tool, as round bands
+                band_n = planar_friction_band(J_tip, f, across_axis, M)
+                tilt_nm = planar_friction_band(J_tip, f, across_axis, M, rotation=True)
                 # The lag is behind the motion; across the axis, in the fit's lateral frame (part x, y).
                 move_across = move - np.sum(move * d, axis=1, keepdims=True) * d  # (n, 3)
                 if fit is not None and fit.lateral_axes_world is not None:
@@ -822,9 +846,9 @@ def realize_details(
                     lag = np.full((n, 2), np.nan)
                     lag[at] = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T
                 r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
-                                         fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=torques.mean(axis=1),
+                                         fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=tilt_nm,
                                          tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2),
-                                         lateral_friction_n=forces[:, 2:].mean(axis=1), moving_lag_m=lag)
+                                         lateral_friction_n=band_n, moving_lag_m=lag)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:

@@ -145,22 +145,23 @@ def test_near_tie_is_every_robot_within_60_to_40_of_the_chosen():
     assert near_ties([Score(name="a", feasible=True, score=1.0), Score(name="b", feasible=True, score=1.0)], "a") == []
 
 
-def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli):
-    """Panda and UR5e on the peg: the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
-    seed swaps them; the report says it cannot choose instead of presenting either as a confident pick."""
-    result = cli("allocate", "peg_in_hole", "--json")
+@pytest.mark.parametrize("task", ["peg_in_hole", "screwing"])
+def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli, task):
+    """Panda and UR5e: on the peg the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
+    seed swaps them; on the screw Panda wins 5 of 8 runs and 64 % of 40, by hold forces 0.07 N apart. The
+    report says it cannot choose between the two instead of presenting either as a confident pick, and puts
+    the iiwa (best in 8 % and 1 % of 40 runs) far behind."""
+    result = cli("allocate", task, "--json")
     report = json.loads(result.stdout)
     p = {r["name"]: r["probability"] for r in report["robots"]}
     pair = {"panda", "ur5e"}
     assert report["chosen"] in pair and report["near_tie"] == sorted(pair - {report["chosen"]}), p
-    assert "iiwa" not in report["near_tie"] and p["iiwa"] < min(p["panda"], p["ur5e"])
-    table = cli("allocate", "peg_in_hole").stdout
-    assert f"peg_in_hole: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
-    # on the screw the physics' best is Panda (5 of 8 runs, 65 % of 24): the model's best too, its odds over
-    # UR5e under 3 : 2 (so still a near-tie), the iiwa far behind
-    screw = json.loads(cli("allocate", "screwing", "--json").stdout)
-    ps = {r["name"]: r["probability"] for r in screw["robots"]}
-    assert screw["chosen"] == "panda" and ps["panda"] > ps["ur5e"] > 2 * ps["iiwa"], ps
+    assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * min(p["panda"], p["ur5e"]), p
+    table = cli("allocate", task).stdout
+    assert f"{task}: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
+
+
+def test_a_clear_pick_is_not_called_a_near_tie(cli):
     # where the probabilities separate them the pick is a clear one: the paper's Panda at 0.58 against 0.33
     paper = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--json").stdout)
     assert paper["chosen"] == "panda" and paper["near_tie"] == [], paper["robots"]

@@ -433,3 +433,51 @@ def test_friction_wrench_uses_the_controllers_inertia_weighted_split():
         # the dead band along the motion is the virtual work of the wrench's own joint motion
         F, _ = friction_terms(J, f, u[:, None], np.zeros((1, 0, 3)), M)
         assert F[0, 0] == pytest.approx(w_M[0, :3] @ u[0], rel=1e-9)
+
+
+def test_the_friction_band_across_the_axis_does_not_depend_on_which_axes_span_the_plane():
+    """The dead band across the fit's axis is the mean over every direction of the plane of what friction
+    resists there (its support function): the same for any orthonormal pair of axes, unlike the mean of two
+    axes' values, and equal to a dense average over directions."""
+    from agile_core.deviation import friction_terms, planar_friction_band
+
+    rng = np.random.default_rng(11)
+    for dof in (6, 7):
+        J = rng.normal(size=(1, 6, dof))
+        A = rng.normal(size=(dof, dof))
+        M = (A @ A.T + dof * np.eye(dof))[None]
+        f = rng.uniform(0.01, 0.2, dof)
+        for rotation in (False, True):
+            two_axes_means, bands = [], []
+            for theta in np.linspace(0.0, np.pi / 2, 7):
+                a = np.array([np.cos(theta), np.sin(theta), 0.0])
+                b = np.array([-np.sin(theta), np.cos(theta), 0.0])
+                axes = np.stack([a, b])[None]  # (1, 2, 3)
+                bands.append(planar_friction_band(J, f, axes, M, rotation=rotation)[0])
+                none = np.zeros((1, 0, 3))
+                F, T = friction_terms(J, f, none if rotation else axes, axes if rotation else none, M)
+                two_axes_means.append((T if rotation else F)[0].mean())
+            np.testing.assert_allclose(bands, bands[0], rtol=1e-12)
+            assert np.ptp(two_axes_means) > 1e-3 * np.mean(two_axes_means)  # the old summary turned with the arm
+            phi = np.linspace(0.0, 2 * np.pi, 20001)[:-1]
+            dirs = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)[None]  # (1, K, 3)
+            none = np.zeros((1, 0, 3))
+            F, T = friction_terms(J, f, none if rotation else dirs, dirs if rotation else none, M)
+            assert bands[0] == pytest.approx((T if rotation else F)[0].mean(), rel=1e-6)
+
+
+def test_a_panda_moved_round_the_part_keeps_its_score_on_the_straight_screw():
+    """docs/physics_variants' Pandas at 60, 120 and 150 degrees round the part hold the screw with the shipped
+    Panda's posture relative to their bases (physics: 0.38-0.45 N against 0.45 N over 40 runs); the friction's
+    dead band must turn with the arm, not with the cell's x and y axes (it did: 0.87 N against 0.64 N)."""
+    from pathlib import Path
+
+    from agile_core.cell import Cell
+
+    names = ["panda", "panda_yaw60", "panda_yaw120", "panda_yaw150"]
+    run = Cell(names, [Path(__file__).resolve().parents[1] / "docs" / "physics_variants"]).run("screwing")
+    dx = {c.name: c.dx_m for c in run.candidates}
+    G = {s.name: s.score for s in run.scores}
+    for name in names[1:]:
+        np.testing.assert_allclose(dx[name], dx["panda"], rtol=1e-6, err_msg=name)
+        assert G[name] == pytest.approx(G["panda"], rel=1e-3), G
