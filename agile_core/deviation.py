@@ -35,7 +35,7 @@ from every error source the physics has, force-normalized like the paper,
 
 The friction figures come from the robot's joint Coulomb losses ``f_j``
 (N·m) at each posture ``q(t)`` of its solved path (:func:`friction_terms`,
-:func:`friction_lag_wrench`): the robot model's ``joint_frictionloss_nm()``
+:func:`planar_friction_band`, :func:`friction_lag_wrench`): the robot model's ``joint_frictionloss_nm()``
 (robosuite: its MJCF, as robosuite simulates it) or the YAML's
 ``joint_frictionloss_nm``; a robot with neither gets a printed fallback reason
 (no friction term). The friction torque is split between tip and null space as
