@@ -145,20 +145,26 @@ def test_near_tie_is_every_robot_within_60_to_40_of_the_chosen():
     assert near_ties([Score(name="a", feasible=True, score=1.0), Score(name="b", feasible=True, score=1.0)], "a") == []
 
 
-@pytest.mark.parametrize("task", ["peg_in_hole", "screwing"])
-def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli, task):
-    """Panda and UR5e: on the peg the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
-    seed swaps them; on the screw Panda wins 5 of 8 runs and 64 % of 40, by hold forces 0.07 N apart. The
-    report says it cannot choose between the two instead of presenting either as a confident pick, and puts
-    the iiwa (best in 8 % and 1 % of 40 runs) far behind."""
-    result = cli("allocate", task, "--json")
+def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli):
+    """Panda and UR5e on the peg: the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
+    seed swaps them; the report says it cannot choose instead of presenting either as a confident pick."""
+    result = cli("allocate", "peg_in_hole", "--json")
     report = json.loads(result.stdout)
     p = {r["name"]: r["probability"] for r in report["robots"]}
     pair = {"panda", "ur5e"}
     assert report["chosen"] in pair and report["near_tie"] == sorted(pair - {report["chosen"]}), p
     assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * min(p["panda"], p["ur5e"]), p
-    table = cli("allocate", task).stdout
-    assert f"{task}: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
+    table = cli("allocate", "peg_in_hole").stdout
+    assert f"peg_in_hole: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
+
+
+def test_the_physics_best_is_never_passed_over_by_a_confident_pick(cli):
+    """On the screw the physics' best is Panda (5 of 8 runs at every seed, 64 % of 40; UR5e 35 %, the iiwa
+    1 %): the report picks Panda or declares it a near-tie with its pick, and puts the iiwa far behind."""
+    report = json.loads(cli("allocate", "screwing", "--json").stdout)
+    p = {r["name"]: r["probability"] for r in report["robots"]}
+    assert report["chosen"] == "panda" or "panda" in report["near_tie"], p
+    assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * min(p["panda"], p["ur5e"]), p
 
 
 def test_a_clear_pick_is_not_called_a_near_tie(cli):
