@@ -247,18 +247,16 @@ def _joint_rates(J_tip: np.ndarray, translations: np.ndarray, tilts: np.ndarray,
 
 
 def planar_friction_band(J_tip: np.ndarray, frictionloss_nm: np.ndarray, axes: np.ndarray,
-                         M: np.ndarray | None = None, rotation: bool = False) -> np.ndarray:
+                         M: np.ndarray | None = None) -> np.ndarray:
     """(n,) what joint friction resists, averaged over every direction in the plane of ``axes`` (n, 2, 3).
 
     Friction resists a unit tip motion ``w(u)`` along ``u`` with ``h(u) = Σ_j f_j |(J̄ w(u))_j|``
     (:func:`friction_terms`): the support function of the friction's dead band, which is not round. Its mean
     over the unit directions ``u = a cos θ + b sin θ`` of the plane is the band's mean half-width, ``(2/π) Σ_j
-    f_j ‖((J̄ w(a))_j, (J̄ w(b))_j)‖`` -- the same for any orthonormal ``a, b`` spanning the plane (the mean of two
-    axes' ``h`` is not: it changes as the arm turns about the axis). ``rotation``: tilts about ``u`` (the tip
-    held) instead of translations along it; N, or N·m with ``rotation``.
+    f_j ‖((J̄ w(a))_j, (J̄ w(b))_j)‖`` (N) -- the same for any orthonormal ``a, b`` spanning the plane (the mean of
+    two axes' ``h`` is not: it changes as the arm turns about the axis).
     """
-    none = np.zeros((len(axes), 0, 3))
-    qdot = _joint_rates(J_tip, none, axes, M) if rotation else _joint_rates(J_tip, axes, none, M)  # (n, dof, 2)
+    qdot = _joint_rates(J_tip, axes, np.zeros((len(axes), 0, 3)), M)  # (n, dof, 2)
     return (2.0 / np.pi) * np.linalg.norm(qdot, axis=2) @ np.asarray(frictionloss_nm, dtype=float)
 
 
@@ -485,9 +483,10 @@ def stall(fit: Fit, k_n_per_m: float, axial_friction_n: np.ndarray, tilt_frictio
 
     At commanded depth ``ℓ_cmd(t)`` the impedance pushes the tip at depth ℓ with ``k (ℓ_cmd − ℓ) − F_a`` (its own
     axial joint friction ``F_a`` subtracted). A trailing tilt θ₀ makes two-point contact from the depth
-    ``ℓ₀ = c / θ₀`` (``onset_m``; inf: never) on; past it the walls must turn the peg against the tilt friction
-    ``τ_f``, helped by the rotational spring at the tilt the bore allows (c / ℓ): a couple
-    ``M(ℓ) = (τ_f − k_r c / ℓ)⁺`` of two normal forces ``M / ℓ`` whose friction ``2 μ M / ℓ`` holds the peg
+    ``ℓ₀ = c / θ₀`` (``onset_m``; inf: never) on; past it the walls must hold the peg against the friction
+    moment ``τ_f`` that tilts it (``θ₀ = τ_f / k_r`` where nothing holds it), helped by the rotational spring at
+    the tilt the bore allows (c / ℓ): a couple ``M(ℓ) = (τ_f − k_r c / ℓ)⁺ = k_r (θ₀ − c / ℓ)⁺`` (zero up to the
+    onset) of two normal forces ``M / ℓ`` whose friction ``2 μ M / ℓ`` holds the peg
     back. The tip stops at the first depth ≥ ℓ₀ where the push no longer beats that friction (or where the
     push is spent: the free dead band, no contact force); the force the part then holds it with is the push.
     """
@@ -649,7 +648,7 @@ def physical_realization(
 
     ``trail_m``: the lateral lag joint friction leaves behind the commanded motion; ``fit`` None: every point
     is in the fit and nothing stalls (the bare lateral model); ``axial_friction_n`` (n,) the friction force
-    along the fit's axis, ``tilt_friction_nm`` (n,) the torque that resists turning the tool, ``tilt_rad`` the
+    along the fit's axis, ``tilt_friction_nm`` (n,) the friction moment that tilts the tool going in, ``tilt_rad`` the
     tilt the tool trails with as it goes in (at the assembled posture); ``lateral_friction_n`` (n,) the
     friction force that resists moving the tip across the axis (its dead band: where in it the joints stick
     is unknown, :data:`FRICTION_STATE_PER_BAND`); ``moving_lag_m`` (n, 2) where the moving joints' friction
@@ -823,15 +822,19 @@ def realize_details(
                 forces, _ = friction_terms(J_tip, f, np.stack([move, d], axis=1), np.zeros((n, 0, 3)), M)
                 # the friction's dead band across the axis, and against tilting the tool, as round bands
                 band_n = planar_friction_band(J_tip, f, across_axis, M)
-                tilt_nm = planar_friction_band(J_tip, f, across_axis, M, rotation=True)
+                # Going in, the friction wrench's moment m tilts the tool until the rotational spring balances
+                # it (θ₀ = |m| / k_r); a bore that holds the tilt lower must supply what the spring then no
+                # longer does, against the same moment (stall()).
+                w_in = friction_lag_wrench(J_tip, f, d, M)  # (n, 6)
+                m_in = w_in[:, 3:] - np.sum(w_in[:, 3:] * d, axis=1, keepdims=True) * d  # (n, 3)
+                tilt_nm = np.linalg.norm(m_in, axis=1)
                 # The lag is behind the motion; across the axis, in the fit's lateral frame (part x, y).
                 move_across = move - np.sum(move * d, axis=1, keepdims=True) * d  # (n, 3)
                 if fit is not None and fit.lateral_axes_world is not None:
                     across = move_across @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
                 else:
                     across = np.einsum("nj,nij->ni", move_across, across_axis)
-                w = friction_lag_wrench(J_tip[-1:], f, d[-1:], None if M is None else M[-1:])[0]  # going in
-                moment = w[3:] - (w[3:] @ d[-1]) * d[-1]  # the tilt part (a spin about the axis tilts nothing)
+                moment = m_in[-1]  # at the assembled posture (a spin about the axis tilts nothing)
                 lag = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
                     # While the tip moves, the whole friction wrench lags it, across the motion too (needed at

@@ -275,6 +275,29 @@ def test_physical_model_on_real_paths_uses_the_posture(paper_robots):
         assert np.all(x.sources["lateral_force_n"][run_fit.depth_m <= 0] == 0)  # nothing touches above the mouth
 
 
+@pytest.mark.parametrize("task", ["peg_in_hole", "connector_insertion"])
+def test_the_stall_meets_the_friction_moment_that_tilts_the_tool(paper_robots, task):
+    """One friction balance: the tilt the tool trails going in is the friction moment over the rotational
+    stiffness, and the couple the walls must supply past the onset is that moment less the spring's share,
+    k_r (θ₀ − c/ℓ): zero exactly at the onset (it was a separate 'tilt friction', which put the onset of
+    two-point contact and the onset of its couple at different depths)."""
+    from agile_core.cell import Cell, task_fit
+    from agile_core.deviation import ROT_LEVER_M, _two_point_resistance
+
+    run = Cell().run(task)
+    fit = task_fit(run.task, run.task.nominal_path(), run.task.clearance_m, run.T_world_part)
+    real = realize_details([r.spec for r in run.robots], run.paths, run.models, "physical", localization_m=0.3e-3,
+                           clearance_m=run.task.clearance_m, fit=fit)
+    for r, x in zip(run.robots, real):
+        k_r = r.spec.stiffness_n_per_m * ROT_LEVER_M**2
+        tau, tilt = float(x.sources["tilt_friction_nm"][-1]), float(x.sources["tilt_rad"])
+        assert tau == pytest.approx(k_r * tilt, rel=1e-9), r.spec.name
+        onset = fit.diametral_clearance_m / tilt
+        depth = np.array([0.99, 1.01]) * onset
+        before, after = _two_point_resistance(fit, tau, k_r, depth)
+        assert before == 0.0 and after > 0.0, r.spec.name
+
+
 def test_outcome_samples_share_the_localization_error():
     from agile_core.deviation import outcome_samples, physical_realization
 
@@ -442,28 +465,24 @@ def test_the_friction_band_across_the_axis_does_not_depend_on_which_axes_span_th
     from agile_core.deviation import friction_terms, planar_friction_band
 
     rng = np.random.default_rng(11)
+    none = np.zeros((1, 0, 3))
     for dof in (6, 7):
         J = rng.normal(size=(1, 6, dof))
         A = rng.normal(size=(dof, dof))
         M = (A @ A.T + dof * np.eye(dof))[None]
         f = rng.uniform(0.01, 0.2, dof)
-        for rotation in (False, True):
-            two_axes_means, bands = [], []
-            for theta in np.linspace(0.0, np.pi / 2, 7):
-                a = np.array([np.cos(theta), np.sin(theta), 0.0])
-                b = np.array([-np.sin(theta), np.cos(theta), 0.0])
-                axes = np.stack([a, b])[None]  # (1, 2, 3)
-                bands.append(planar_friction_band(J, f, axes, M, rotation=rotation)[0])
-                none = np.zeros((1, 0, 3))
-                F, T = friction_terms(J, f, none if rotation else axes, axes if rotation else none, M)
-                two_axes_means.append((T if rotation else F)[0].mean())
-            np.testing.assert_allclose(bands, bands[0], rtol=1e-12)
-            assert np.ptp(two_axes_means) > 1e-3 * np.mean(two_axes_means)  # the old summary turned with the arm
-            phi = np.linspace(0.0, 2 * np.pi, 20001)[:-1]
-            dirs = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)[None]  # (1, K, 3)
-            none = np.zeros((1, 0, 3))
-            F, T = friction_terms(J, f, none if rotation else dirs, dirs if rotation else none, M)
-            assert bands[0] == pytest.approx((T if rotation else F)[0].mean(), rel=1e-6)
+        two_axes_means, bands = [], []
+        for theta in np.linspace(0.0, np.pi / 2, 7):
+            a = np.array([np.cos(theta), np.sin(theta), 0.0])
+            b = np.array([-np.sin(theta), np.cos(theta), 0.0])
+            axes = np.stack([a, b])[None]  # (1, 2, 3)
+            bands.append(planar_friction_band(J, f, axes, M)[0])
+            two_axes_means.append(friction_terms(J, f, axes, none, M)[0][0].mean())
+        np.testing.assert_allclose(bands, bands[0], rtol=1e-12)
+        assert np.ptp(two_axes_means) > 1e-3 * np.mean(two_axes_means)  # the old summary turned with the arm
+        phi = np.linspace(0.0, 2 * np.pi, 20001)[:-1]
+        dirs = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)[None]  # (1, K, 3)
+        assert bands[0] == pytest.approx(friction_terms(J, f, dirs, none, M)[0][0].mean(), rel=1e-6)
 
 
 def test_a_panda_moved_round_the_part_keeps_its_score_on_the_straight_screw():
