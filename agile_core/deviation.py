@@ -606,6 +606,28 @@ def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
     return M
 
 
+_TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic and costs ~10 ms/point
+_TURN_CACHE_SIZE = 512
+
+
+def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: float,
+               M: np.ndarray | None) -> np.ndarray:
+    """(n, 3) rad: how the tool turns away from each command of ``path`` (:func:`stick_slip.quasi_static_path`)."""
+    from agile_core import stick_slip
+
+    key = (spec.model_dump_json(), float(k_n_per_m), np.asarray(path.q, dtype=float).tobytes(),
+           np.asarray(frictionloss_nm, dtype=float).tobytes(), M is None)
+    if key not in _TURN_CACHE:
+        T_flange_tip = np.linalg.inv(path.T_world_flange[0]) @ path.T_world_object[0]
+        inertia = None if M is None else (lambda q: joint_inertia_kgm2(robot_model, np.asarray(q)[None])[0])
+        _, turn = stick_slip.quasi_static_path(path.q, robot_model.fk, robot_model.jacobian_world, inertia,
+                                               T_flange_tip, k_n_per_m, ROT_LEVER_M, frictionloss_nm)
+        if len(_TURN_CACHE) >= _TURN_CACHE_SIZE:
+            _TURN_CACHE.pop(next(iter(_TURN_CACHE)))
+        _TURN_CACHE[key] = turn
+    return _TURN_CACHE[key]
+
+
 def joint_frictionloss_nm(spec, robot_model, required: bool = True) -> np.ndarray | None:
     """(dof,) joint friction losses: the robot model's (e.g. robosuite's MJCF), else the YAML's.
 
@@ -822,19 +844,19 @@ def realize_details(
                 forces, _ = friction_terms(J_tip, f, np.stack([move, d], axis=1), np.zeros((n, 0, 3)), M)
                 # the friction's dead band across the axis, and against tilting the tool, as round bands
                 band_n = planar_friction_band(J_tip, f, across_axis, M)
-                # Going in, the friction wrench's moment m tilts the tool until the rotational spring balances
-                # it (θ₀ = |m| / k_r); a bore that holds the tilt lower must supply what the spring then no
+                # The tilt the tool trails with: the controller's stick-slip along the solved path (joints the
+                # path barely turns stick, agile_core.stick_slip). The rotational spring balances the friction
+                # moment there (k_r θ); a bore that holds the tilt lower must supply what the spring then no
                 # longer does, against the same moment (stall()).
-                w_in = friction_lag_wrench(J_tip, f, d, M)  # (n, 6)
-                m_in = w_in[:, 3:] - np.sum(w_in[:, 3:] * d, axis=1, keepdims=True) * d  # (n, 3)
-                tilt_nm = np.linalg.norm(m_in, axis=1)
+                turn = _tool_turn(rm, spec, path, f, k[i], M)  # (n, 3) rad
+                tilt = np.linalg.norm(turn - np.sum(turn * d, axis=1, keepdims=True) * d, axis=1)  # (n,)
+                tilt_nm = k[i] * ROT_LEVER_M**2 * tilt
                 # The lag is behind the motion; across the axis, in the fit's lateral frame (part x, y).
                 move_across = move - np.sum(move * d, axis=1, keepdims=True) * d  # (n, 3)
                 if fit is not None and fit.lateral_axes_world is not None:
                     across = move_across @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
                 else:
                     across = np.einsum("nj,nij->ni", move_across, across_axis)
-                moment = m_in[-1]  # at the assembled posture (a spin about the axis tilts nothing)
                 lag = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
                     # While the tip moves, the whole friction wrench lags it, across the motion too (needed at
@@ -850,7 +872,7 @@ def realize_details(
                     lag[at] = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T
                 r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=tilt_nm,
-                                         tilt_rad=float(np.linalg.norm(moment)) / (k[i] * ROT_LEVER_M**2),
+                                         tilt_rad=float(tilt[-1]),
                                          lateral_friction_n=band_n, moving_lag_m=lag)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d

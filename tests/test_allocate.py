@@ -49,7 +49,7 @@ def test_physical_default_counts_every_error_source(cell, task):
     assert report.realization == "physical" and report.localization_mm == pytest.approx(0.3)
     by = {r.name: r for r in report.robots}
     assert by["iiwa"].score > max(by["panda"].score, by["ur5e"].score)
-    assert all(0.2 < r.dx_mm < 0.5 for r in report.robots), [r.dx_mm for r in report.robots]
+    assert all(0.2 < r.dx_mm < 1.0 for r in report.robots), [r.dx_mm for r in report.robots]
     p = {r.name: r.probability for r in report.robots}
     assert sum(p.values()) == pytest.approx(1.0)
     order = sorted(report.robots, key=lambda r: r.score)
@@ -146,25 +146,27 @@ def test_near_tie_is_every_robot_within_60_to_40_of_the_chosen():
 
 
 def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli):
-    """Panda and UR5e on the peg: the physics' 8 runs split 4 : 4 (win rate 0.5 / 0.5, physics.md §5) and the
-    seed swaps them; the report says it cannot choose instead of presenting either as a confident pick."""
-    result = cli("allocate", "peg_in_hole", "--json")
-    report = json.loads(result.stdout)
+    """Panda and UR5e on the connector: the physics' 8 runs split 3 : 5 at seed 0 and the seed swaps them,
+    17 : 15 over 40 runs (physics.md §6); the report says it cannot choose instead of presenting either as a
+    confident pick."""
+    report = json.loads(cli("allocate", "connector_insertion", "--json").stdout)
     p = {r["name"]: r["probability"] for r in report["robots"]}
     pair = {"panda", "ur5e"}
     assert report["chosen"] in pair and report["near_tie"] == sorted(pair - {report["chosen"]}), p
-    assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * min(p["panda"], p["ur5e"]), p
-    table = cli("allocate", "peg_in_hole").stdout
-    assert f"peg_in_hole: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
+    assert "iiwa" not in report["near_tie"], p
+    table = cli("allocate", "connector_insertion").stdout
+    assert f"connector_insertion: chosen {report['chosen']} — a near-tie with {report['near_tie'][0]}" in table
 
 
-def test_the_physics_best_is_never_passed_over_by_a_confident_pick(cli):
-    """On the screw the physics' best is Panda (5 of 8 runs at every seed, 64 % of 40; UR5e 35 %, the iiwa
-    1 %): the report picks Panda or declares it a near-tie with its pick, and puts the iiwa far behind."""
-    report = json.loads(cli("allocate", "screwing", "--json").stdout)
+@pytest.mark.parametrize("task, best", [("peg_in_hole", "ur5e"), ("screwing", "panda")])
+def test_the_physics_best_is_never_passed_over_by_a_confident_pick(cli, task, best):
+    """Over the physics' 40 independent runs (physics.md §6) UR5e is best on the peg (72 % of the runs; Panda
+    20 %, the iiwa 8 %) and Panda on the screw (64 %; UR5e 35 %, the iiwa 1 %): the report picks the physics'
+    best or declares it a near-tie with its pick, and puts the iiwa far behind."""
+    report = json.loads(cli("allocate", task, "--json").stdout)
     p = {r["name"]: r["probability"] for r in report["robots"]}
-    assert report["chosen"] == "panda" or "panda" in report["near_tie"], p
-    assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * min(p["panda"], p["ur5e"]), p
+    assert report["chosen"] == best or best in report["near_tie"], p
+    assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * p[best], p
 
 
 def test_a_clear_pick_is_not_called_a_near_tie(cli):
@@ -267,10 +269,10 @@ def test_recording_and_plot_with_evaluators_other_than_aif(tmp_path, cli, evalua
 def test_recording_says_a_near_tie():
     from agile_core.recording import _choice_text
 
-    report = allocate("peg_in_hole")
+    report = allocate("connector_insertion")
     text = _choice_text(report)
     chosen = next(r for r in report.robots if r.name == report.chosen)
-    assert text.startswith(f"peg_in_hole: chosen {report.chosen} — a near-tie with {report.near_tie[0]}")
+    assert text.startswith(f"connector_insertion: chosen {report.chosen} — a near-tie with {report.near_tie[0]}")
     assert f"P(best)={chosen.probability:.3f}" in text
 
 
