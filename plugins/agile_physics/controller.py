@@ -26,9 +26,10 @@ from functools import cached_property
 import numpy as np
 
 from agile_core.deviation import ROT_LEVER_M
+from agile_core.stick_slip import POSTURE_STIFFNESS_NM_PER_RAD
 
 DEFAULT_ROT_LEVER_M = ROT_LEVER_M  # k_r = k_t * lever^2 (agile_core.deviation: the model counts the same k_r)
-DEFAULT_POSTURE_STIFFNESS_NM_PER_RAD = 10.0
+DEFAULT_POSTURE_STIFFNESS_NM_PER_RAD = POSTURE_STIFFNESS_NM_PER_RAD  # the model's stick-slip counts the same spring
 
 
 def stiffness_matrix(stiffness_n_per_m: float, lever_m: float = DEFAULT_ROT_LEVER_M) -> np.ndarray:
