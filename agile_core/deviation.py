@@ -28,7 +28,8 @@ from every error source the physics has, force-normalized like the paper,
   that sits closer than measured meets the object before the command ends,
   ``F_seat = k · max(0, z − g)`` with ``g`` the command's distance from the seat
   (the task's ``seat_gap_m`` at the assembled pose; :func:`expected_seat_force_n`);
-* the stall: a tool that trails a tilt the bore does not admit meets the
+* the stall: a tool that trails a tilt the bore does not admit (the tilt from
+  the controller's stick-slip along the solved path, :mod:`agile_core.stick_slip`) meets the
   walls in two points, which must turn it against the joints' friction
   torque; their friction holds the peg back (:func:`stall`), and the part then
   holds it with the impedance's push ``F_ax``; ``F = √(F_lat² + max(F_ax, F_seat)²)``.
@@ -606,7 +607,7 @@ def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
     return M
 
 
-_TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic and costs ~10 ms/point
+_TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic, 2-4.5 ms per point
 _TURN_CACHE_SIZE = 512
 
 
@@ -842,7 +843,7 @@ def realize_details(
                 move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
                 across_axis = lateral_basis(d)  # (n, 2, 3)
                 forces, _ = friction_terms(J_tip, f, np.stack([move, d], axis=1), np.zeros((n, 0, 3)), M)
-                # the friction's dead band across the axis, and against tilting the tool, as round bands
+                # the friction's dead band across the axis, as a round band
                 band_n = planar_friction_band(J_tip, f, across_axis, M)
                 # The tilt the tool trails with: the controller's stick-slip along the solved path (joints the
                 # path barely turns stick, agile_core.stick_slip). The rotational spring balances the friction
