@@ -620,7 +620,12 @@ def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: 
            np.asarray(frictionloss_nm, dtype=float).tobytes(), M is None)
     if key not in _TURN_CACHE:
         T_flange_tip = np.linalg.inv(path.T_world_flange[0]) @ path.T_world_object[0]
-        inertia = None if M is None else (lambda q: joint_inertia_kgm2(robot_model, np.asarray(q)[None])[0])
+        def inertia_at(q: np.ndarray) -> np.ndarray:
+            M_q = joint_inertia_kgm2(robot_model, np.asarray(q)[None])
+            assert M_q is not None  # the model has joint_inertia_kgm2(): M is not None
+            return M_q[0]
+
+        inertia = None if M is None else inertia_at
         _, turn = stick_slip.quasi_static_path(path.q, robot_model.fk, robot_model.jacobian_world, inertia,
                                                T_flange_tip, k_n_per_m, ROT_LEVER_M, frictionloss_nm)
         if len(_TURN_CACHE) >= _TURN_CACHE_SIZE:
