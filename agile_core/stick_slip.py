@@ -25,8 +25,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 POSTURE_STIFFNESS_NM_PER_RAD = 10.0  # the null-space posture spring of the impedance controller (the physics' too)
-NEWTON_STEPS = 2  # re-linearizations per path point (a third changes the tilt by < 0.01 mrad on the shipped tasks)
-LASSO_SWEEPS = 60  # coordinate-descent sweeps per solve (warm-started; converged to 1e-12 rad on 7 joints)
+NEWTON_STEPS = 2  # re-linearizations per path point (a third changes the paper robots' tilt by <= 0.012 mrad)
+LASSO_SWEEPS = 60  # coordinate-descent sweeps per solve, warm-started (optimality residual <= 0.004 N·m there)
 
 
 def _lasso(Kq: np.ndarray, tau: np.ndarray, f: np.ndarray, start: np.ndarray) -> np.ndarray:
