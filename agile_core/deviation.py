@@ -36,7 +36,7 @@ from every error source the physics has, force-normalized like the paper,
 
 The friction figures come from the robot's joint Coulomb losses ``f_j``
 (N·m) at each posture ``q(t)`` of its solved path (:func:`friction_terms`,
-:func:`planar_friction_band`, :func:`friction_lag_wrench`): the robot model's ``joint_frictionloss_nm()``
+:func:`planar_friction_band`, :mod:`agile_core.stick_slip`): the robot model's ``joint_frictionloss_nm()``
 (robosuite: its MJCF, as robosuite simulates it) or the YAML's
 ``joint_frictionloss_nm``; a robot with neither gets a printed fallback reason
 (no friction term). The friction torque is split between tip and null space as
@@ -259,26 +259,6 @@ def planar_friction_band(J_tip: np.ndarray, frictionloss_nm: np.ndarray, axes: n
     """
     qdot = _joint_rates(J_tip, axes, np.zeros((len(axes), 0, 3)), M)  # (n, dof, 2)
     return (2.0 / np.pi) * np.linalg.norm(qdot, axis=2) @ np.asarray(frictionloss_nm, dtype=float)
-
-
-def friction_lag_wrench(J_tip: np.ndarray, frictionloss_nm: np.ndarray, directions: np.ndarray,
-                        M: np.ndarray | None = None) -> np.ndarray:
-    """(n, 6) tip wrench [N; N·m] the impedance must hold against joint Coulomb friction, moving along (n, 3).
-
-    Moving the tip along ``u`` with the orientation held turns the joints by ``q̇ = J̄ [u; 0]``; friction
-    resists each with ``f_j sign(q̇_j)``; quasi-statically the task part of that torque is what the impedance
-    balances, ``w = J̄ᵀ (f ⊙ sign(q̇)) = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ (f ⊙ sign(q̇))`` (the controller's null-space spring
-    takes the rest, and ``J̄ᵀ`` of a null-space torque is zero). ``K⁻¹ w`` is the lag the friction leaves:
-    along ``u`` it is the dead band ``Σ_j f_j |(J̄ [u; 0])_j| / k`` (virtual work), and its moment part is the
-    tilt the tool trails with. ``M`` None: the identity (the least-squares split; exact for 6 dof).
-    """
-    n = len(J_tip)
-    MinvJt, A = _task_split(J_tip, M)
-    v = np.zeros((n, 6, 1))
-    v[:, :3, 0] = directions
-    qdot = MinvJt @ np.linalg.solve(A, v)  # (n, dof, 1)
-    tau = np.asarray(frictionloss_nm, dtype=float)[None, :, None] * np.sign(qdot)
-    return np.linalg.solve(A, np.swapaxes(MinvJt, 1, 2) @ tau)[:, :, 0]
 
 
 @lru_cache(maxsize=1)
@@ -626,11 +606,11 @@ def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: 
             return M_q[0]
 
         inertia = None if M is None else inertia_at
-        _, turn = stick_slip.quasi_static_path(path.q, robot_model.fk, robot_model.jacobian_world, inertia,
-                                               T_flange_tip, k_n_per_m, ROT_LEVER_M, frictionloss_nm)
+        lag_m, turn = stick_slip.quasi_static_path(path.q, robot_model.fk, robot_model.jacobian_world, inertia,
+                                                   T_flange_tip, k_n_per_m, ROT_LEVER_M, frictionloss_nm)
         if len(_TURN_CACHE) >= _TURN_CACHE_SIZE:
             _TURN_CACHE.pop(next(iter(_TURN_CACHE)))
-        _TURN_CACHE[key] = turn
+        _TURN_CACHE[key] = (lag_m, turn)
     return _TURN_CACHE[key]
 
 
@@ -854,7 +834,7 @@ def realize_details(
                 # path barely turns stick, agile_core.stick_slip). The rotational spring balances the friction
                 # moment there (k_r θ); a bore that holds the tilt lower must supply what the spring then no
                 # longer does, against the same moment (stall()).
-                turn = _tool_turn(rm, spec, path, f, k[i], M)  # (n, 3) rad
+                lag_ss, turn = _tool_turn(rm, spec, path, f, k[i], M)  # (n, 3) m, (n, 3) rad
                 tilt = np.linalg.norm(turn - np.sum(turn * d, axis=1, keepdims=True) * d, axis=1)  # (n,)
                 tilt_nm = k[i] * ROT_LEVER_M**2 * tilt
                 # The lag is behind the motion; across the axis, in the fit's lateral frame (part x, y).
@@ -865,17 +845,11 @@ def realize_details(
                     across = np.einsum("nj,nij->ni", move_across, across_axis)
                 lag = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
-                    # While the tip moves, the whole friction wrench lags it, across the motion too (needed at
-                    # the ledges' points only; nan elsewhere).
-                    at = np.unique(fit.ledges.path_index)  # each the end of the segment that reaches its ledge
-                    p_obj = path.T_world_object[:, :3, 3]
-                    seg = p_obj[at] - p_obj[np.maximum(at - 1, 0)]
-                    long = np.linalg.norm(seg, axis=1, keepdims=True)
-                    # where the solved path does not move there (an unreachable robot), the direction of its motion
-                    seg = np.where(long > 1e-9, seg / np.maximum(long, 1e-300), move[at])
-                    w_move = friction_lag_wrench(J_tip[at], f, seg, None if M is None else M[at])  # (a, 6)
+                    # While the tip moves, the stick-slip's lag behind the command, across the fit's axis (needed
+                    # at the ledges' points only, each the end of the segment that reaches its ledge; nan elsewhere).
+                    at = np.unique(fit.ledges.path_index)
                     lag = np.full((n, 2), np.nan)
-                    lag[at] = (-w_move[:, :3] / k[i]) @ np.asarray(fit.lateral_axes_world, dtype=float).T
+                    lag[at] = lag_ss[at] @ np.asarray(fit.lateral_axes_world, dtype=float).T
                 r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
                                          fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=tilt_nm,
                                          tilt_rad=float(tilt[-1]),

@@ -11,8 +11,8 @@ springs' energy plus the friction's work,
 
 (``e`` the tip's pose error, linearized twice per step). The L1 term leaves a joint that the springs barely
 push at exactly zero -- it sticks -- with no threshold to choose; the others slide with their full band. This
-is what the sliding wrench ``friction_lag_wrench`` (every joint sliding along ``J̄ [u; 0]``) misses on a 7-dof
-arm whose path barely turns some joints: measured in the physics on the peg, a Panda at 900 N/m trails the tip
+is what a sliding wrench ``J̄ᵀ (f ⊙ sign(J̄ [u; 0]))`` (every joint sliding; the model's until 3674912) misses on
+a 7-dof arm whose path barely turns some joints: measured in the physics on the peg, a Panda at 900 N/m trails the tip
 by 11.7 / 9.2 mrad of tilt at the shipped Panda's base pose / 60° round the part, this model 11.8 / 9.1 mrad,
 the sliding wrench 16.5 / 16.9 mrad (docs/physics.md §3a).
 """

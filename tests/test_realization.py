@@ -431,10 +431,18 @@ def test_a_marginal_stall_jams_on_some_parts_not_all():
     assert 0.5 < q < 1.0
 
 
-def test_friction_wrench_uses_the_controllers_inertia_weighted_split():
+def test_friction_terms_use_the_controllers_inertia_weighted_split():
     """J̄ᵀ = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹: a square J (6 dof) gives the same wrench for any inertia; a redundant one
-    (7 dof) does not, and a null-space torque reaches the tip with no wrench at all."""
-    from agile_core.deviation import _task_split, friction_lag_wrench, friction_terms
+    (7 dof) does not, and a null-space torque reaches the tip with no wrench at all. The dead band along a
+    motion (friction_terms) is the virtual work of the sliding friction's wrench along it."""
+    from agile_core.deviation import _task_split, friction_terms
+
+    def sliding_wrench(J, f, u, M=None):
+        MinvJt, A = _task_split(J, M)
+        v = np.zeros((1, 6, 1))
+        v[0, :3, 0] = u[0]
+        tau = f[None, :, None] * np.sign(MinvJt @ np.linalg.solve(A, v))
+        return np.linalg.solve(A, np.swapaxes(MinvJt, 1, 2) @ tau)[:, :, 0]
 
     rng = np.random.default_rng(4)
     u = np.array([[0.0, 0.0, -1.0]])
@@ -443,8 +451,8 @@ def test_friction_wrench_uses_the_controllers_inertia_weighted_split():
         A = rng.normal(size=(dof, dof))
         M = (A @ A.T + dof * np.eye(dof))[None]
         f = rng.uniform(0.01, 0.2, dof)
-        w_I, w_M = friction_lag_wrench(J, f, u), friction_lag_wrench(J, f, u, M)
-        np.testing.assert_allclose(friction_lag_wrench(J, f, u, np.eye(dof)[None]), w_I)
+        w_I, w_M = sliding_wrench(J, f, u), sliding_wrench(J, f, u, M)
+        np.testing.assert_allclose(sliding_wrench(J, f, u, np.eye(dof)[None]), w_I)
         if dof == 6:
             np.testing.assert_allclose(w_M, w_I, rtol=1e-6, atol=1e-9)
         else:
@@ -453,7 +461,6 @@ def test_friction_wrench_uses_the_controllers_inertia_weighted_split():
             null = np.eye(dof) - J[0].T @ np.linalg.solve(Lam_inv[0], MinvJt[0].T)  # N = I − Jᵀ J̄ᵀ
             tau = null @ rng.normal(size=dof)
             np.testing.assert_allclose(np.linalg.solve(Lam_inv[0], MinvJt[0].T @ tau), 0.0, atol=1e-9)
-        # the dead band along the motion is the virtual work of the wrench's own joint motion
         F, _ = friction_terms(J, f, u[:, None], np.zeros((1, 0, 3)), M)
         assert F[0, 0] == pytest.approx(w_M[0, :3] @ u[0], rel=1e-9)
 
