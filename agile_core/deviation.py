@@ -593,7 +593,8 @@ _TURN_CACHE_SIZE = 512
 
 def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: float,
                M: np.ndarray | None) -> np.ndarray:
-    """(n, 3) rad: how the tool turns away from each command of ``path`` (:func:`stick_slip.quasi_static_path`)."""
+    """((n, 3) m, (n, 3) rad): how far the tip lags each command of ``path`` and how the tool turns away from it
+    (:func:`stick_slip.quasi_static_path`)."""
     from agile_core import stick_slip
 
     key = (spec.model_dump_json(), float(k_n_per_m), np.asarray(path.q, dtype=float).tobytes(),
@@ -704,8 +705,8 @@ def physical_realization(
         sources["stall_success"] = success
         fail = None
         if fit.ledges is not None and len(fit.ledges.path_index) and moving_lag_m is not None:
-            # On the way in the joints slide (kinetic friction: the lag is known, no dead-band state); the part's
-            # error and the repeatability spread the offset. A caught object is no assembly (a lateral error,
+            # On the way in the lag is the moving joints' (``moving_lag_m``: the stick-slip's, no dead-band
+            # state); the part's error and the repeatability spread the offset. A caught object is no assembly (a lateral error,
             # independent of the axial one that decides the stall).
             lag = np.asarray(moving_lag_m, dtype=float)
             fail = fit.ledges.caught_share(lag, sigma)

@@ -24,6 +24,8 @@ from typing import Callable
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from agile_core.deviation import _task_split, tip_jacobian
+
 POSTURE_STIFFNESS_NM_PER_RAD = 10.0  # the null-space posture spring of the impedance controller (the physics' too)
 NEWTON_STEPS = 2  # re-linearizations per path point (a third changes the paper robots' tilt by <= 0.012 mrad)
 LASSO_SWEEPS = 60  # coordinate-descent sweeps per solve, warm-started (optimality residual <= 0.004 N·m there)
@@ -69,11 +71,10 @@ def quasi_static_path(q_ref: np.ndarray, fk: Callable, jacobian_world: Callable,
             T = T_flange @ T_flange_tip
             e = np.concatenate([T_cmd[:3, 3] - T[:3, 3],
                                 Rotation.from_matrix(T_cmd[:3, :3] @ T[:3, :3].T).as_rotvec()])
-            J = np.array(jacobian_world(q), dtype=float)
-            J[:3] -= np.cross(T[:3, 3] - T_flange[:3, 3], J[3:], axis=0)  # the tip's, not the flange's
-            M = np.eye(dof) if inertia is None else np.asarray(inertia(q), dtype=float)
-            MinvJt = np.linalg.solve(M, J.T)
-            Jbar_t = np.linalg.solve(J @ MinvJt + 1e-12 * np.eye(6), MinvJt.T)  # (6, dof) J̄ᵀ
+            J = tip_jacobian(np.asarray(jacobian_world(q), dtype=float)[None], (T[:3, 3] - T_flange[:3, 3])[None])
+            MinvJt, A = _task_split(J, None if inertia is None else np.asarray(inertia(q), dtype=float)[None])
+            J = J[0]
+            Jbar_t = np.linalg.solve(A[0], MinvJt[0].T)  # (6, dof) J̄ᵀ
             N = np.eye(dof) - J.T @ Jbar_t
             tau = J.T @ K @ e + posture_nm_per_rad * N @ (q_ref[t] - q)
             Kq = J.T @ K @ J + posture_nm_per_rad * 0.5 * (N + N.T)
