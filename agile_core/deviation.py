@@ -172,7 +172,7 @@ class Realization:
     dx_m: np.ndarray  # (n,)
     sources: dict = field(default_factory=dict)  # per source, its value in the model's units (for reports)
     offset_m: np.ndarray | None = None  # (n, 3) expected displacement of the tip off the solved path, world
-    fail_share: np.ndarray | None = None  # (n,) share of parts on which the object has caught by each point
+    fail_share: np.ndarray | None = None  # (n,) share of parts stopped off the path by each point (the last: not assembled)
 
 
 def configuration_realization(
@@ -703,15 +703,17 @@ def physical_realization(
         short = fit.engaged_m - depth[-1]
         success = success_probability(fit, k_n_per_m, float(F_a[-1]), float(tau[-1]), onset, k_rot, sigma)
         sources["stall_success"] = success
-        fail = None
         if fit.ledges is not None and len(fit.ledges.path_index) and moving_lag_m is not None:
             # On the way in the lag is the moving joints' (``moving_lag_m``: the stick-slip's, no dead-band
             # state); the part's error and the repeatability spread the offset. A caught object is no assembly (a lateral error,
             # independent of the axial one that decides the stall).
             lag = np.asarray(moving_lag_m, dtype=float)
-            fail = fit.ledges.caught_share(lag, sigma)
-            success *= 1.0 - float(fail[-1])
-            sources.update({"moving_lag_xy_mm": lag * 1e3, "caught_share": fail})
+            caught = fit.ledges.caught_share(lag, sigma)
+            success *= 1.0 - float(caught[-1])
+            sources.update({"moving_lag_xy_mm": lag * 1e3, "caught_share": caught})
+        # Stopped off its path by each point: caught on the way in, and by the end also jammed short of the seat.
+        fail = np.zeros(n) if "caught_share" not in sources else sources["caught_share"].copy()
+        fail[-1] = 1.0 - success
         sources.update({"lateral_force_n": lateral, "axial_force_n": axial, "axial_friction_n": F_a,
                         "stall_onset_m": onset,
                         "seat_gap_m": gap, "seat_force_n": seat,
@@ -859,7 +861,8 @@ def realize_details(
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
                         r.sources["note"] = jam_note(r.sources)
-                    if r.fail_share is not None and r.fail_share[-1] >= JAM_NOTE_SHARE and fit and fit.ledges:
+                    caught = r.sources.get("caught_share")
+                    if caught is not None and caught[-1] >= JAM_NOTE_SHARE and fit and fit.ledges:
                         note = catch_note(r.sources, fit.ledges)
                         r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), note) if x)
                 if M is None and J.shape[2] > 6:

@@ -113,7 +113,8 @@ class Candidate:
     feasible: bool = True
     reasons: list[str] = field(default_factory=list)
     offset_m: np.ndarray | None = None  # (n, 3) expected displacement of the tip off its path, world (e.g. a stall)
-    fail_share: np.ndarray | None = None  # (n,) share of parts on which it has been stopped off its path by each point
+    # (n,) share of parts on which it has been stopped off its path by each point; the last: the share not assembled
+    fail_share: np.ndarray | None = None
 
     @property
     def name(self) -> str:

@@ -83,26 +83,69 @@ def test_a_caught_share_is_no_assembly_in_the_realization_and_the_outcome_draws(
     expected = ndtr(-(0.45 - 0.38) / 0.3)
     assert r.fail_share[-1] == pytest.approx(expected, abs=0.01)
     assert r.sources["predicted_success"] == pytest.approx(plain.sources["predicted_success"] * (1 - r.fail_share[-1]))
-    assert plain.fail_share is None
+    # without ledges nothing is caught on the way in; by the end the share not assembled is the stall's
+    assert np.all(plain.fail_share[:-1] == 0.0)
+    assert plain.fail_share[-1] == pytest.approx(1.0 - plain.sources["predicted_success"], abs=1e-12)
     e = np.random.default_rng(0).normal(0.0, 0.3 * MM, (20000, 2))
     F = hold_force_n(r, e, np.zeros(len(e)), approach_error_m=e)
     assert np.mean(~np.isfinite(F)) == pytest.approx(expected, abs=0.01)
     assert np.all(np.isfinite(hold_force_n(plain, e, np.zeros(len(e)), approach_error_m=e)))
 
 
-def test_the_caught_share_costs_the_preference_per_step_and_plane():
-    """λ (16 nats) per step and plane for the share observed off the preferred cell with certainty."""
+def test_the_caught_share_costs_the_preference_per_step_and_plane_and_the_goal_once():
+    """λ (16 nats) per step and plane for the share observed off the preferred cell with certainty, and the
+    end outcome's KL from the goal preference (the paper's r_g = 1000 read as ln C), checked with scipy's KL."""
+    from scipy.special import expit
+    from scipy.stats import entropy
+
     from agile_aif.evaluator import AifEvaluator
     from agile_core.interfaces import Candidate
 
     nominal = peg_path()
     n = len(nominal.positions_m)
     ev = AifEvaluator()
+    assert ev.goal_preference_nats == 1000.0
     base = ev.evaluate(nominal, [Candidate(spec("r"), None, np.full(n, 0.1 * MM))])[0]
     share = 0.25
     caught = ev.evaluate(nominal, [Candidate(spec("r"), None, np.full(n, 0.1 * MM), fail_share=np.full(n, share))])[0]
     steps = base.breakdown["n_substeps"]
-    assert caught.score - base.score == pytest.approx(16.0 * 2 * share * steps, rel=1e-9)
+    # ln C(not assembled) = -1000 - ln(1 + e^-1000): the KL is 1000 F - H(F) to double precision
+    assert caught.score - base.score == pytest.approx(16.0 * 2 * share * steps + 1000.0 * share
+                                                      - entropy([share, 1 - share]), rel=1e-9)
+    c = expit(-20.0)  # a goal preference whose c does not underflow: scipy's KL itself
+    weak = AifEvaluator(goal_preference_nats=20.0)
+    weak_caught = weak.evaluate(nominal, [Candidate(spec("r"), None, np.full(n, 0.1 * MM), fail_share=np.full(n, share))])[0]
+    assert weak_caught.score - base.score == pytest.approx(16.0 * 2 * share * steps
+                                                           + entropy([share, 1 - share], [c, 1 - c]), rel=1e-9)
+    unscored = AifEvaluator(goal_preference_nats=None)
+    assert (unscored.evaluate(nominal, [Candidate(spec("r"), None, np.full(n, 0.1 * MM), fail_share=np.full(n, share))])[0].score
+            - base.score) == pytest.approx(16.0 * 2 * share * steps, rel=1e-9)
+
+
+@pytest.mark.parametrize("bad", [0.0, -5.0, float("nan"), "1000"])
+def test_a_bad_goal_preference_is_refused_with_the_value(bad):
+    from agile_aif.evaluator import AifEvaluator
+    from agile_core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="goal_preference_nats"):
+        AifEvaluator(goal_preference_nats=bad)
+
+
+def test_a_share_not_assembled_at_the_end_raises_g_strictly():
+    """More parts not assembled by the end, the higher G, at every share (the end outcome's KL is increasing)."""
+    from agile_aif.evaluator import AifEvaluator
+    from agile_core.interfaces import Candidate
+
+    nominal = peg_path()
+    n = len(nominal.positions_m)
+    shares = [0.0, 1e-6, 0.01, 0.2, 0.5, 0.9, 1.0]
+    cands = []
+    for i, f in enumerate(shares):
+        fail = np.zeros(n)
+        fail[-1] = f
+        cands.append(Candidate(spec(f"r{i}"), None, np.full(n, 0.1 * MM), fail_share=fail))
+    G = [s.score for s in AifEvaluator().evaluate(nominal, cands)]
+    assert np.all(np.diff(G) > 0)
 
 
 def test_a_bad_fail_share_is_refused_with_its_shape_and_range():

@@ -30,7 +30,7 @@ from __future__ import annotations
 from collections import OrderedDict
 
 import numpy as np
-from scipy.special import ndtr
+from scipy.special import ndtr, xlogy
 
 EPS = 1e-16
 SIGMA_FLOOR_CELLS = 1e-9
@@ -456,3 +456,15 @@ def plane_efe(parts_u, parts_v, n_obs: int, cost_nats: float | None = None, obs_
                    + distance_preference_log_norm(obs_v, n_obs, cost_nats))
         risk = ne_u + ne_v + cost_nats * (dist_u + dist_v) + lnZ
     return risk, amb_u + amb_v
+
+
+def terminal_risk(fail_share: np.ndarray, goal_nats: float) -> np.ndarray:
+    """KL of the task's end outcome from its preference: ``KL([F, 1 − F] ‖ [c, 1 − c])``, (...) -> (...).
+
+    Two outcomes, not assembled (share ``F``) and assembled, with the preference ``ln C(assembled) −
+    ln C(not) = goal_nats``, i.e. ``c = σ(−goal_nats)``. ``0 ln 0 = 0``; increasing in ``F`` for every
+    ``F > e^{−goal_nats}``, and ``≈ goal_nats · F`` when ``goal_nats`` is large.
+    """
+    F = np.asarray(fail_share, dtype=float)
+    ln_c, ln_not_c = -np.logaddexp(0.0, goal_nats), -np.logaddexp(0.0, -goal_nats)
+    return xlogy(F, F) - F * ln_c + xlogy(1.0 - F, 1.0 - F) - (1.0 - F) * ln_not_c

@@ -28,6 +28,9 @@ DEFAULTS: dict[str, Any] = {
     "obs_cells": 8,  # observation cells per state_cells state cells
     "cell_size_m": None,  # None: the task grid (grid_for); a number: fixed state cells of that size
     "preference_cost_nats": 16.0,  # λ: cost of one unit of predicted probability outside the preferred cell
+    # ln C(assembled) − ln C(not) of the task's end outcome: the paper's goal reward r_g = 1000 (eq. 3) read
+    # as a log-preference (ln C = reward + const, as pymdp's C)
+    "goal_preference_nats": 1000.0,
 }
 
 # The task grid (docs/evaluators.md): observation cells of the task's diametral clearance, kept between
@@ -146,7 +149,8 @@ class AifEvaluator:
     def __init__(self, mode: str = DEFAULTS["mode"], noise: str = DEFAULTS["noise"],
                  state_cells: int = DEFAULTS["state_cells"], obs_cells: int = DEFAULTS["obs_cells"],
                  cell_size_m: float | None = DEFAULTS["cell_size_m"],
-                 preference_cost_nats: float | None = DEFAULTS["preference_cost_nats"]):
+                 preference_cost_nats: float | None = DEFAULTS["preference_cost_nats"],
+                 goal_preference_nats: float | None = DEFAULTS["goal_preference_nats"]):
         opts = {"mode": mode, "noise": noise, "state_cells": state_cells, "obs_cells": obs_cells,
                 "cell_size_m": cell_size_m}
         if opts["mode"] not in efe.MODES:
@@ -167,6 +171,11 @@ class AifEvaluator:
         if lam is not None and not (isinstance(lam, (int, float)) and np.isfinite(lam) and lam > 0):
             raise ConfigError(f"evaluator 'aif': preference_cost_nats must be a positive number of nats (or None for "
                               f"the paper's EPS-floored one-hot C), got {lam!r}")
+        goal = goal_preference_nats
+        if goal is not None and not (isinstance(goal, (int, float)) and np.isfinite(goal) and goal > 0):
+            raise ConfigError(f"evaluator 'aif': goal_preference_nats must be a positive number of nats (or None: the "
+                              f"end outcome unscored), got {goal!r}")
+        self.goal_preference_nats = None if goal is None else float(goal)
         self.mode, self.noise = opts["mode"], opts["noise"]
         self.state_cells, self.obs_cells = int(n), int(m)
         self.cell_size_m = None if c is None else float(c)
@@ -196,6 +205,7 @@ class AifEvaluator:
             "obs_cells": self.obs_cells,
             "cell_size_m": self.cell_size_m,
             "preference_cost_nats": self.preference_cost_nats,
+            "goal_preference_nats": self.goal_preference_nats,
         }
 
     # -- discretization (robot-independent, cached per path) -----------------
@@ -331,6 +341,11 @@ class AifEvaluator:
             # observed outside the preferred cell with certainty: λ per step and plane (the preference's cost).
             f = np.stack([np.zeros(len(dxs[0])) if x is None else x for x in fails])  # (R, n)
             risk += self.preference_cost_nats * win.resample(f.T).T[:, None, 1:]
+        if self.goal_preference_nats is not None and any(f is not None for f in fails):
+            # The end outcome: on the share of parts it does not assemble (caught, or jammed) the task misses
+            # its goal, scored once per robot against the goal's preference (half on each plane's last step).
+            end = np.array([0.0 if x is None else float(x[-1]) for x in fails])  # (R,)
+            risk[:, :, -1] += 0.5 * efe.terminal_risk(end, self.goal_preference_nats)[:, None]
         marginals = None
         if beliefs:
             marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))
