@@ -587,7 +587,7 @@ def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
     return M
 
 
-_TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic, 2-4.5 ms per point
+_TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic, 0.5-0.9 ms per point
 _TURN_CACHE_SIZE = 512
 
 
