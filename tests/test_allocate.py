@@ -169,6 +169,22 @@ def test_the_physics_best_is_never_passed_over_by_a_confident_pick(cli, task, be
     assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * p[best], p
 
 
+def test_success_first_arms_that_hang_on_the_lip_rank_behind_the_ones_that_never_do():
+    """The physics ranks by success first: over its 40 runs on the connector `sawyer_900` hangs on the latch lip
+    in 23, `panda_yaw150` in 6, the paper robots in none (physics.md §6). The model predicts the two to catch on
+    65 % / 53 % of parts; G's end outcome puts them behind the three. Without it (the path's steps only) G ranked
+    them ahead of the iiwa."""
+    from agile_aif.evaluator import AifEvaluator
+
+    robots = [*PAPER_ROBOTS, "sawyer_900", "panda_yaw150"]
+    cell = Cell(robots, [Path(__file__).resolve().parents[1] / "docs" / "physics_variants"])
+    order = lambda run: [s.name for s in sorted(run.scores, key=lambda s: s.score)]  # noqa: E731
+    assert set(order(cell.run("connector_insertion"))[-2:]) == {"panda_yaw150", "sawyer_900"}
+    unscored = cell.run("connector_insertion", evaluator_options={"goal_preference_nats": None})
+    assert order(unscored)[-1] == "iiwa", order(unscored)
+    assert AifEvaluator().goal_preference_nats == 1000.0
+
+
 def test_a_clear_pick_is_not_called_a_near_tie(cli):
     # where the probabilities separate them the pick is a clear one: the paper's Panda at 0.58 against 0.33
     paper = json.loads(cli("allocate", "peg_in_hole", "--realization", "paper", "--json").stdout)
