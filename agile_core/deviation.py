@@ -72,6 +72,9 @@ from typing import Sequence
 import numpy as np
 from scipy.special import ndtr
 
+from agile_core import stick_slip
+from agile_core.task_space import task_split, tip_jacobian
+
 MODELS = ("physical", "paper", "configuration")
 ALIASES = {"static": "paper"}  # the paper model's old name
 DEFAULT_MODEL = "physical"
@@ -200,26 +203,6 @@ def lateral_basis(direction: np.ndarray) -> np.ndarray:
     return np.stack([u1, u2], axis=1)
 
 
-def tip_jacobian(J_flange: np.ndarray, r_flange_tip_world_m: np.ndarray) -> np.ndarray:
-    """(n, 6, dof) flange Jacobians (linear rows first) -> (n, 6, dof) of a point offset by (n, 3) from the flange."""
-    J = np.array(J_flange, dtype=float)
-    r = np.asarray(r_flange_tip_world_m, dtype=float)
-    # v_tip = v_flange + ω × r = v_flange − r × ω
-    J[:, :3] -= np.cross(r[:, :, None], J[:, 3:], axis=1)
-    return J
-
-
-def _task_split(J_tip: np.ndarray, M: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """(M⁻¹Jᵀ (n, dof, 6), J M⁻¹ Jᵀ (n, 6, 6)): the controller's dynamically consistent split of joint and tip.
-
-    ``M`` (n, dof, dof) the joint-space inertia; None: the identity (the minimum-norm split; exact for a
-    6-dof arm, where J is square and the split does not depend on M).
-    """
-    Jt = np.swapaxes(J_tip, 1, 2)
-    MinvJt = Jt if M is None else np.linalg.solve(M, Jt)
-    return MinvJt, J_tip @ MinvJt + 1e-12 * np.eye(6)
-
-
 def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations: np.ndarray,
                    tilts: np.ndarray, M: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """What joint Coulomb friction resists at the tip, per point: forces (n, k) N and torques (n, m) N·m.
@@ -240,7 +223,7 @@ def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations:
 def _joint_rates(J_tip: np.ndarray, translations: np.ndarray, tilts: np.ndarray, M: np.ndarray | None) -> np.ndarray:
     """(n, dof, k + m) joint motion ``J̄ w`` per unit tip translation (n, k, 3), then per unit tilt (n, m, 3)."""
     n, k = translations.shape[:2]
-    MinvJt, A = _task_split(J_tip, M)
+    MinvJt, A = task_split(J_tip, M)
     rhs = np.zeros((n, 6, k + tilts.shape[1]))
     rhs[:, :3, :k] = np.swapaxes(translations, 1, 2)
     rhs[:, 3:, k:] = np.swapaxes(tilts, 1, 2)
@@ -595,8 +578,6 @@ def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: 
                M: np.ndarray | None) -> np.ndarray:
     """((n, 3) m, (n, 3) rad): how far the tip lags each command of ``path`` and how the tool turns away from it
     (:func:`stick_slip.quasi_static_path`)."""
-    from agile_core import stick_slip
-
     key = (spec.model_dump_json(), float(k_n_per_m), np.asarray(path.q, dtype=float).tobytes(),
            np.asarray(frictionloss_nm, dtype=float).tobytes(), M is None)
     if key not in _TURN_CACHE:

@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from agile_core.deviation import _task_split, tip_jacobian
+from agile_core.task_space import task_split, tip_jacobian
 
 POSTURE_STIFFNESS_NM_PER_RAD = 10.0  # the null-space posture spring of the impedance controller (the physics' too)
 NEWTON_STEPS = 2  # re-linearizations per path point (a third changes the paper robots' tilt by <= 0.012 mrad)
@@ -173,7 +173,7 @@ def quasi_static_path(q_ref: np.ndarray, fk: Callable, jacobian_world: Callable,
             T = T_flange @ T_flange_tip
             e = np.concatenate([T_cmd[:3, 3] - T[:3, 3], _rotvec(T_cmd[:3, :3] @ T[:3, :3].T)])  # (6,)
             J = tip_jacobian(np.asarray(jacobian_world(q), dtype=float)[None], (T[:3, 3] - T_flange[:3, 3])[None])
-            MinvJt, A = _task_split(J, None if inertia is None else np.asarray(inertia(q), dtype=float)[None])
+            MinvJt, A = task_split(J, None if inertia is None else np.asarray(inertia(q), dtype=float)[None])
             J = J[0]
             Jbar_t = np.linalg.solve(A[0], MinvJt[0].T)  # (6, dof) J̄ᵀ
             N = np.eye(dof) - J.T @ Jbar_t

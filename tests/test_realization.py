@@ -435,10 +435,11 @@ def test_friction_terms_use_the_controllers_inertia_weighted_split():
     """J̄ᵀ = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹: a square J (6 dof) gives the same wrench for any inertia; a redundant one
     (7 dof) does not, and a null-space torque reaches the tip with no wrench at all. The dead band along a
     motion (friction_terms) is the virtual work of the sliding friction's wrench along it."""
-    from agile_core.deviation import _task_split, friction_terms
+    from agile_core.deviation import friction_terms
+    from agile_core.task_space import task_split
 
     def sliding_wrench(J, f, u, M=None):
-        MinvJt, A = _task_split(J, M)
+        MinvJt, A = task_split(J, M)
         v = np.zeros((1, 6, 1))
         v[0, :3, 0] = u[0]
         tau = f[None, :, None] * np.sign(MinvJt @ np.linalg.solve(A, v))
@@ -457,7 +458,7 @@ def test_friction_terms_use_the_controllers_inertia_weighted_split():
             np.testing.assert_allclose(w_M, w_I, rtol=1e-6, atol=1e-9)
         else:
             assert not np.allclose(w_M, w_I, rtol=1e-3)
-            MinvJt, Lam_inv = _task_split(J, M)
+            MinvJt, Lam_inv = task_split(J, M)
             null = np.eye(dof) - J[0].T @ np.linalg.solve(Lam_inv[0], MinvJt[0].T)  # N = I − Jᵀ J̄ᵀ
             tau = null @ rng.normal(size=dof)
             np.testing.assert_allclose(np.linalg.solve(Lam_inv[0], MinvJt[0].T @ tau), 0.0, atol=1e-9)
