@@ -204,29 +204,24 @@ def lateral_basis(direction: np.ndarray) -> np.ndarray:
 
 
 def friction_terms(J_tip: np.ndarray, frictionloss_nm: np.ndarray, translations: np.ndarray,
-                   tilts: np.ndarray, M: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """What joint Coulomb friction resists at the tip, per point: forces (n, k) N and torques (n, m) N·m.
+                   M: np.ndarray | None = None) -> np.ndarray:
+    """What joint Coulomb friction resists at the tip, per point and direction: forces (n, k) N.
 
-    J_tip (n, 6, dof), frictionloss (dof,) N·m, translations (n, k, 3) and tilt axes (n, m, 3) unit vectors,
-    M (n, dof, dof) the joint-space inertia or None. For a unit tip motion ``w`` (a translation ``[u; 0]`` with
-    the orientation held, or a rotation ``[0; u]`` with the tip held) the joints move by ``J̄ w`` (the
-    dynamically consistent inverse ``J̄ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹`` of the impedance controller, whose posture
-    spring works in the null space that split leaves) and the friction it meets is ``Σ_j f_j |(J̄ w)_j|``
-    (virtual work).
+    J_tip (n, 6, dof), frictionloss (dof,) N·m, translations (n, k, 3) unit vectors, M (n, dof, dof) the
+    joint-space inertia or None. For a unit tip translation ``w = [u; 0]`` with the orientation held the
+    joints move by ``J̄ w`` (the dynamically consistent inverse ``J̄ = M⁻¹Jᵀ(JM⁻¹Jᵀ)⁻¹`` of the impedance
+    controller, whose posture spring works in the null space that split leaves) and the friction it meets is
+    ``Σ_j f_j |(J̄ w)_j|`` (virtual work).
     """
-    k = translations.shape[1]
-    work = np.einsum("ndk,d->nk", np.abs(_joint_rates(J_tip, translations, tilts, M)),
+    return np.einsum("ndk,d->nk", np.abs(_joint_rates(J_tip, translations, M)),
                      np.asarray(frictionloss_nm, dtype=float))
-    return work[:, :k], work[:, k:]
 
 
-def _joint_rates(J_tip: np.ndarray, translations: np.ndarray, tilts: np.ndarray, M: np.ndarray | None) -> np.ndarray:
-    """(n, dof, k + m) joint motion ``J̄ w`` per unit tip translation (n, k, 3), then per unit tilt (n, m, 3)."""
-    n, k = translations.shape[:2]
+def _joint_rates(J_tip: np.ndarray, translations: np.ndarray, M: np.ndarray | None) -> np.ndarray:
+    """(n, dof, k) joint motion ``J̄ [u; 0]`` per unit tip translation ``u`` (n, k, 3), the orientation held."""
     MinvJt, A = task_split(J_tip, M)
-    rhs = np.zeros((n, 6, k + tilts.shape[1]))
-    rhs[:, :3, :k] = np.swapaxes(translations, 1, 2)
-    rhs[:, 3:, k:] = np.swapaxes(tilts, 1, 2)
+    rhs = np.zeros((len(translations), 6, translations.shape[1]))
+    rhs[:, :3] = np.swapaxes(translations, 1, 2)
     return MinvJt @ np.linalg.solve(A, rhs)
 
 
@@ -240,7 +235,7 @@ def planar_friction_band(J_tip: np.ndarray, frictionloss_nm: np.ndarray, axes: n
     f_j ‖((J̄ w(a))_j, (J̄ w(b))_j)‖`` (N) -- the same for any orthonormal ``a, b`` spanning the plane (the mean of
     two axes' ``h`` is not: it changes as the arm turns about the axis).
     """
-    qdot = _joint_rates(J_tip, axes, np.zeros((len(axes), 0, 3)), M)  # (n, dof, 2)
+    qdot = _joint_rates(J_tip, axes, M)  # (n, dof, 2)
     return (2.0 / np.pi) * np.linalg.norm(qdot, axis=2) @ np.asarray(frictionloss_nm, dtype=float)
 
 
@@ -684,6 +679,7 @@ def physical_realization(
         short = fit.engaged_m - depth[-1]
         success = success_probability(fit, k_n_per_m, float(F_a[-1]), float(tau[-1]), onset, k_rot, sigma)
         sources["stall_success"] = success
+        caught = None
         if fit.ledges is not None and len(fit.ledges.path_index) and moving_lag_m is not None:
             # On the way in the lag is the moving joints' (``moving_lag_m``: the stick-slip's, no dead-band
             # state); the part's error and the repeatability spread the offset. A caught object is no assembly (a lateral error,
@@ -693,7 +689,7 @@ def physical_realization(
             success *= 1.0 - float(caught[-1])
             sources.update({"moving_lag_xy_mm": lag * 1e3, "caught_share": caught})
         # Stopped off its path by each point: caught on the way in, and by the end also jammed short of the seat.
-        fail = np.zeros(n) if "caught_share" not in sources else sources["caught_share"].copy()
+        fail = np.zeros(n) if caught is None else caught.copy()
         fail[-1] = 1.0 - success
         sources.update({"lateral_force_n": lateral, "axial_force_n": axial, "axial_friction_n": F_a,
                         "stall_onset_m": onset,
@@ -811,7 +807,7 @@ def realize_details(
                 # under a spring); across the fit's axis that lag is a lateral error, along it the stall's F_a.
                 move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
                 across_axis = lateral_basis(d)  # (n, 2, 3)
-                forces, _ = friction_terms(J_tip, f, np.stack([move, d], axis=1), np.zeros((n, 0, 3)), M)
+                forces = friction_terms(J_tip, f, np.stack([move, d], axis=1), M)
                 # the friction's dead band across the axis, as a round band
                 band_n = planar_friction_band(J_tip, f, across_axis, M)
                 # The tilt the tool trails with: the controller's stick-slip along the solved path (joints the

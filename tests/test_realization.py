@@ -462,7 +462,7 @@ def test_friction_terms_use_the_controllers_inertia_weighted_split():
             null = np.eye(dof) - J[0].T @ np.linalg.solve(Lam_inv[0], MinvJt[0].T)  # N = I − Jᵀ J̄ᵀ
             tau = null @ rng.normal(size=dof)
             np.testing.assert_allclose(np.linalg.solve(Lam_inv[0], MinvJt[0].T @ tau), 0.0, atol=1e-9)
-        F, _ = friction_terms(J, f, u[:, None], np.zeros((1, 0, 3)), M)
+        F = friction_terms(J, f, u[:, None], M)
         assert F[0, 0] == pytest.approx(w_M[0, :3] @ u[0], rel=1e-9)
 
 
@@ -473,7 +473,6 @@ def test_the_friction_band_across_the_axis_does_not_depend_on_which_axes_span_th
     from agile_core.deviation import friction_terms, planar_friction_band
 
     rng = np.random.default_rng(11)
-    none = np.zeros((1, 0, 3))
     for dof in (6, 7):
         J = rng.normal(size=(1, 6, dof))
         A = rng.normal(size=(dof, dof))
@@ -485,12 +484,12 @@ def test_the_friction_band_across_the_axis_does_not_depend_on_which_axes_span_th
             b = np.array([-np.sin(theta), np.cos(theta), 0.0])
             axes = np.stack([a, b])[None]  # (1, 2, 3)
             bands.append(planar_friction_band(J, f, axes, M)[0])
-            two_axes_means.append(friction_terms(J, f, axes, none, M)[0][0].mean())
+            two_axes_means.append(friction_terms(J, f, axes, M)[0].mean())
         np.testing.assert_allclose(bands, bands[0], rtol=1e-12)
         assert np.ptp(two_axes_means) > 1e-3 * np.mean(two_axes_means)  # the old summary turned with the arm
         phi = np.linspace(0.0, 2 * np.pi, 20001)[:-1]
         dirs = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)[None]  # (1, K, 3)
-        assert bands[0] == pytest.approx(friction_terms(J, f, dirs, none, M)[0][0].mean(), rel=1e-6)
+        assert bands[0] == pytest.approx(friction_terms(J, f, dirs, M)[0].mean(), rel=1e-6)
 
 
 def test_a_panda_moved_round_the_part_keeps_its_score_on_the_straight_screw():

@@ -336,16 +336,16 @@ class AifEvaluator:
         for p, (du, dv) in enumerate(PLANE_COORDS):
             risk[:, p], amb[:, p] = efe.plane_efe([x[:, du] for x in parts], [x[:, dv] for x in parts], M,
                                                   self.preference_cost_nats, lnZ=self._ln_norm(win, p))
-        if self.preference_cost_nats is not None and any(f is not None for f in fails):
+        f = None if all(x is None for x in fails) else np.stack(
+            [np.zeros(len(dxs[0])) if x is None else x for x in fails])  # (R, n)
+        if self.preference_cost_nats is not None and f is not None:
             # The share of parts on which the object has been stopped off its path (caught on a ledge) is
             # observed outside the preferred cell with certainty: λ per step and plane (the preference's cost).
-            f = np.stack([np.zeros(len(dxs[0])) if x is None else x for x in fails])  # (R, n)
             risk += self.preference_cost_nats * win.resample(f.T).T[:, None, 1:]
-        if self.goal_preference_nats is not None and any(f is not None for f in fails):
+        if self.goal_preference_nats is not None and f is not None:
             # The end outcome: on the share of parts it does not assemble (caught, or jammed) the task misses
             # its goal, scored once per robot against the goal's preference (half on each plane's last step).
-            end = np.array([0.0 if x is None else float(x[-1]) for x in fails])  # (R,)
-            risk[:, :, -1] += 0.5 * efe.terminal_risk(end, self.goal_preference_nats)[:, None]
+            risk[:, :, -1] += 0.5 * efe.terminal_risk(f[:, -1], self.goal_preference_nats)[:, None]
         marginals = None
         if beliefs:
             marginals = (s1.reshape(N, R, 3, W).transpose(1, 2, 3, 0), s.transpose(1, 2, 3, 0))
