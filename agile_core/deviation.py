@@ -11,13 +11,14 @@ object off its commanded pose -- the quantity the physics check measures --
 from every error source the physics has, force-normalized like the paper,
 ``dx_i(t) = F_i(t) / k_ref`` (docs/physics.md §3a has the derivation):
 
-* the lateral error ``e = e_t(t) + N(0, (σ_loc² + σ_rep² + σ_f²) I₂)``: the cell's
+* the lateral error ``e = e_t(t) + N(0, (σ_loc² + σ_rep²) I₂)``: the cell's
   part-localization error ``σ_loc`` (m, 1 σ per axis, one value for every
   robot: :data:`DEFAULT_LOCALIZATION_MM`), the robot's ISO 9283 repeatability
-  ``σ_rep = r / RP_PER_SIGMA`` (m), the trail ``e_t`` (m) joint friction
-  leaves behind the path's last motion under the stiffness ``k``, and where in
-  its dead band the joints stick (unknown: uniform over the disk of the lateral
-  friction band ``F_f``, ``σ_f = F_f / (2k)``, :data:`FRICTION_STATE_PER_BAND`);
+  ``σ_rep = r / RP_PER_SIGMA`` (m), and the trail ``e_t(t)`` (m, a vector across
+  the axis): where joint friction leaves the tip behind each command under the
+  stiffness ``k``, from the controller's stick-slip along the solved path
+  (:mod:`agile_core.stick_slip`) -- at the hold too, where the path left the
+  joints in their dead band;
 * ``F_lat = k · E[max(0, |e| − c_r)]`` inside the fit (``c_r`` half the task's
   diametral clearance), zero above the part's mouth; at the hold (the path's
   last point) of a fit that is not round, ``k · E[d(e, h)]``: the distance to
@@ -36,7 +37,7 @@ from every error source the physics has, force-normalized like the paper,
 
 The friction figures come from the robot's joint Coulomb losses ``f_j``
 (N·m) at each posture ``q(t)`` of its solved path (:func:`friction_terms`,
-:func:`planar_friction_band`, :mod:`agile_core.stick_slip`): the robot model's ``joint_frictionloss_nm()``
+:mod:`agile_core.stick_slip`): the robot model's ``joint_frictionloss_nm()``
 (robosuite: its MJCF, as robosuite simulates it) or the YAML's
 ``joint_frictionloss_nm``; a robot with neither gets a printed fallback reason
 (no friction term). The friction torque is split between tip and null space as
@@ -92,9 +93,6 @@ STALL_DEPTH_CELLS = 256  # insertion depths the quasi-static stall balance is ev
 
 N_OUTCOME_SAMPLES = 4000
 OUTCOME_SEED = 20261215
-# Where in its dead band a robot's joints stick at the hold is unknown: uniform over the disk of the lateral
-# friction band F_f (maximum entropy on a bounded set), per axis a standard deviation F_f / 2.
-FRICTION_STATE_PER_BAND = 0.5
 JAM_NOTE_SHARE = 0.05  # a robot predicted to jam on this share of parts or more gets the reason in its report
 TIE_N = 1e-3  # predicted forces closer than this (N) are the same outcome (the physics check's tie)
 
@@ -223,20 +221,6 @@ def _joint_rates(J_tip: np.ndarray, translations: np.ndarray, M: np.ndarray | No
     rhs = np.zeros((len(translations), 6, translations.shape[1]))
     rhs[:, :3] = np.swapaxes(translations, 1, 2)
     return MinvJt @ np.linalg.solve(A, rhs)
-
-
-def planar_friction_band(J_tip: np.ndarray, frictionloss_nm: np.ndarray, axes: np.ndarray,
-                         M: np.ndarray | None = None) -> np.ndarray:
-    """(n,) what joint friction resists, averaged over every direction in the plane of ``axes`` (n, 2, 3).
-
-    Friction resists a unit tip motion ``w(u)`` along ``u`` with ``h(u) = Σ_j f_j |(J̄ w(u))_j|``
-    (:func:`friction_terms`): the support function of the friction's dead band, which is not round. Its mean
-    over the unit directions ``u = a cos θ + b sin θ`` of the plane is the band's mean half-width, ``(2/π) Σ_j
-    f_j ‖((J̄ w(a))_j, (J̄ w(b))_j)‖`` (N) -- the same for any orthonormal ``a, b`` spanning the plane (the mean of
-    two axes' ``h`` is not: it changes as the arm turns about the axis).
-    """
-    qdot = _joint_rates(J_tip, axes, M)  # (n, dof, 2)
-    return (2.0 / np.pi) * np.linalg.norm(qdot, axis=2) @ np.asarray(frictionloss_nm, dtype=float)
 
 
 @lru_cache(maxsize=1)
@@ -626,17 +610,15 @@ def physical_realization(
     axial_friction_n: np.ndarray | None = None,
     tilt_friction_nm: np.ndarray | None = None,
     tilt_rad: float = 0.0,
-    lateral_friction_n: np.ndarray | None = None,
     moving_lag_m: np.ndarray | None = None,
 ) -> Realization:
     """The ``physical`` model of one robot (module docstring) from its figures, per path point (n,).
 
-    ``trail_m``: the lateral lag joint friction leaves behind the commanded motion; ``fit`` None: every point
-    is in the fit and nothing stalls (the bare lateral model); ``axial_friction_n`` (n,) the friction force
+    ``trail_m`` (n, 2) or (n,): the tip's lateral lag behind each command that joint friction leaves (the
+    stick-slip's, across the axis in the fit's lateral frame; lengths only for a round fit); ``fit`` None: every
+    point is in the fit and nothing stalls (the bare lateral model); ``axial_friction_n`` (n,) the friction force
     along the fit's axis, ``tilt_friction_nm`` (n,) the friction moment that tilts the tool going in, ``tilt_rad`` the
-    tilt the tool trails with as it goes in (at the assembled posture); ``lateral_friction_n`` (n,) the
-    friction force that resists moving the tip across the axis (its dead band: where in it the joints stick
-    is unknown, :data:`FRICTION_STATE_PER_BAND`); ``moving_lag_m`` (n, 2) where the moving joints' friction
+    tilt the tool trails with as it goes in (at the assembled posture); ``moving_lag_m`` (n, 2) where the moving joints' friction
     holds the tip across the fit's axis (the fit's lateral frame; read at the ``ledges``' points only).
     """
     trail_xy = np.asarray(trail_m, dtype=float)
@@ -646,13 +628,11 @@ def physical_realization(
     n = len(trail)
     s_rep = float(sigma_from_repeatability_m(repeatability_m))
     sigma = float(np.hypot(localization_m, s_rep))
-    F_f = np.zeros(n) if lateral_friction_n is None else np.asarray(lateral_friction_n, dtype=float)
-    s_fric = FRICTION_STATE_PER_BAND * F_f / k_n_per_m  # (n,) m, per axis
-    sigma_lat = np.hypot(sigma, s_fric)  # (n,)
+    sigma_lat = np.full(n, sigma)  # (n,) m, per axis
     interference = expected_interference_offset_m(trail, sigma_lat, radial_clearance_m)
     lateral = k_n_per_m * interference
     sources = {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
-               "trail_mm": trail * 1e3, "trail_xy_mm": trail_xy * 1e3, "lateral_sigma_mm": sigma_lat * 1e3, "friction_band_n": F_f,
+               "trail_mm": trail * 1e3, "trail_xy_mm": trail_xy * 1e3, "lateral_sigma_mm": sigma_lat * 1e3,
                "radial_clearance_mm": radial_clearance_m * 1e3, "lateral_force_n": lateral}
     force = lateral
     if fit is not None:
@@ -803,37 +783,32 @@ def realize_details(
             else:
                 J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
                 M = joint_inertia_kgm2(rm, path.q)  # (n, dof, dof) or None
-                # The tip trails the command by the friction dead band along the last motion (Coulomb friction
-                # under a spring); across the fit's axis that lag is a lateral error, along it the stall's F_a.
-                move = motion_directions(path.T_world_object[:, :3, 3], d)  # (n, 3)
-                across_axis = lateral_basis(d)  # (n, 2, 3)
-                forces = friction_terms(J_tip, f, np.stack([move, d], axis=1), M)
-                # the friction's dead band across the axis, as a round band
-                band_n = planar_friction_band(J_tip, f, across_axis, M)
-                # The tilt the tool trails with: the controller's stick-slip along the solved path (joints the
-                # path barely turns stick, agile_core.stick_slip). The rotational spring balances the friction
-                # moment there (k_r θ); a bore that holds the tilt lower must supply what the spring then no
+                # Along the fit's axis the friction's dead band is the stall's F_a.
+                F_a = friction_terms(J_tip, f, d[:, None, :], M)[:, 0]  # (n,) N
+                # Where the tip and tool trail each command: the controller's stick-slip along the solved path
+                # (joints the path barely turns stick, agile_core.stick_slip). Across the axis its lag is the
+                # tip's lateral error from the joints' friction, at the hold too: where in their dead band the
+                # joints stop is where the path left them. The rotational spring balances the friction moment
+                # at the tilt (k_r θ); a bore that holds the tilt lower must supply what the spring then no
                 # longer does, against the same moment (stall()).
                 lag_ss, turn = _tool_turn(rm, spec, path, f, k[i], M)  # (n, 3) m, (n, 3) rad
                 tilt = np.linalg.norm(turn - np.sum(turn * d, axis=1, keepdims=True) * d, axis=1)  # (n,)
                 tilt_nm = k[i] * ROT_LEVER_M**2 * tilt
-                # The lag is behind the motion; across the axis, in the fit's lateral frame (part x, y).
-                move_across = move - np.sum(move * d, axis=1, keepdims=True) * d  # (n, 3)
+                # The lag across the axis, in the fit's lateral frame (part x, y).
                 if fit is not None and fit.lateral_axes_world is not None:
-                    across = move_across @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
+                    trail = lag_ss @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
                 else:
-                    across = np.einsum("nj,nij->ni", move_across, across_axis)
+                    trail = np.einsum("nj,nij->ni", lag_ss, lateral_basis(d))
                 lag = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
-                    # While the tip moves, the stick-slip's lag behind the command, across the fit's axis (needed
-                    # at the ledges' points only, each the end of the segment that reaches its ledge; nan elsewhere).
+                    # the lag while the tip moves, at the ledges' points (each the end of the segment that
+                    # reaches its ledge; nan elsewhere)
                     at = np.unique(fit.ledges.path_index)
                     lag = np.full((n, 2), np.nan)
-                    lag[at] = lag_ss[at] @ np.asarray(fit.lateral_axes_world, dtype=float).T
-                r = physical_realization(k[i], x[i], localization_m, c_r, -(forces[:, 0] / k[i])[:, None] * across, k_ref,
-                                         fit=fit, axial_friction_n=forces[:, 1], tilt_friction_nm=tilt_nm,
-                                         tilt_rad=float(tilt[-1]),
-                                         lateral_friction_n=band_n, moving_lag_m=lag)
+                    lag[at] = trail[at]
+                r = physical_realization(k[i], x[i], localization_m, c_r, trail, k_ref,
+                                         fit=fit, axial_friction_n=F_a, tilt_friction_nm=tilt_nm,
+                                         tilt_rad=float(tilt[-1]), moving_lag_m=lag)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
@@ -905,15 +880,6 @@ def _own_draws(name: str, n_samples: int) -> np.ndarray:
     return _draws_3d(_robot_rng(name), n_samples)
 
 
-@lru_cache(maxsize=256)
-def _friction_states(name: str, n_samples: int) -> np.ndarray:
-    """(S, 2) one robot's friction states at the hold, uniform over the unit disk (cached per name)."""
-    u = np.random.default_rng([OUTCOME_SEED, zlib.crc32(name.encode()), 1]).random((n_samples, 2))
-    d = np.sqrt(u[:, :1]) * np.column_stack([np.cos(2 * np.pi * u[:, 1]), np.sin(2 * np.pi * u[:, 1])])
-    d.flags.writeable = False
-    return d
-
-
 def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.ndarray,
                  approach_error_m: np.ndarray | None = None) -> np.ndarray:
     """The ``physical`` model's hold force (N) at the assembled pose for given part errors, (S,) each.
@@ -978,10 +944,8 @@ def outcome_samples(names: Sequence[str], realizations: Sequence[Realization], m
         if model == "physical":
             src = r.sources
             e = src["localization_sigma_mm"] * 1e-3 * shared + src["repeatability_sigma_mm"] * 1e-3 * own  # (S, 3)
-            # The friction lag trails the last motion, the same path for every robot: one shared direction.
-            # Where the joints stick in their dead band: a lateral offset F_f / k at most.
-            stick = src["friction_band_n"][-1] / float(r.stiffness_n_per_m[-1]) * _friction_states(name, n_samples)
-            out[name] = hold_force_n(r, e[:, :2] + stick + src["trail_xy_mm"][-1] * 1e-3, e[:, 2], e[:, :2])
+            # the friction's lateral lag where the path left the joints (the stick-slip's, deterministic)
+            out[name] = hold_force_n(r, e[:, :2] + src["trail_xy_mm"][-1] * 1e-3, e[:, 2], e[:, :2])
         else:
             F = float(r.stiffness_n_per_m[-1] * r.error_m[-1])
             out[name] = F * np.linalg.norm(own[:, :2], axis=1)

@@ -369,32 +369,22 @@ def test_per_run_hold_force_is_wall_and_seat_in_quadrature():
     np.testing.assert_allclose(got, [0.4, np.hypot(0.5, 0.4), 0.5, 0.5])
 
 
-def test_friction_band_raises_the_hold_force_and_spreads_the_outcome():
-    """The unknown friction state at the hold: a wider band, a higher mean force and a wider spread of draws."""
-    from agile_core.deviation import outcome_samples, physical_realization
-
-    kw = dict(k_n_per_m=1500.0, repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
-              trail_m=np.zeros(1), k_ref_n_per_m=2000.0)
-    bands = (0.0, 0.2, 0.6, 1.2)
-    r = [physical_realization(**kw, lateral_friction_n=np.array([f])) for f in bands]
-    dx = [x.dx_m[0] for x in r]
-    assert np.all(np.diff(dx) > 0)
-    draws = [outcome_samples(["same"], [x], "physical")["same"] for x in r]  # one name: the same draws
-    assert np.all(np.diff([np.std(d) for d in draws]) > 0)
-    for d, x in zip(draws, r):  # the draws' mean is the model's expected hold force
-        assert d.mean() == pytest.approx(x.sources["hold_force_n"][0], rel=0.1)
-
-
-def test_a_frictionless_arm_keeps_its_draws_and_a_friction_arm_wins_less():
-    """Equal stiffness and errors: the arm whose joints may stick anywhere in a 0.6 N band wins fewer draws."""
+def test_the_friction_lag_at_the_hold_raises_the_force_and_costs_draws():
+    """Where the path left the joints in their dead band (the stick-slip's lag across the axis) is a
+    deterministic offset of the tip at the hold: a longer lag, a higher expected hold force; against an arm
+    with the same stiffness and errors and no lag, fewer draws won; the draws' mean is the expected force."""
     from agile_core.deviation import best_outcome_probability, outcome_samples, physical_realization
 
     kw = dict(k_n_per_m=1500.0, repeatability_m=0.0, localization_m=0.3e-3, radial_clearance_m=0.1e-3,
-              trail_m=np.zeros(1), k_ref_n_per_m=1500.0)
-    clean, sticky = (physical_realization(**kw, lateral_friction_n=np.array([f])) for f in (0.0, 0.6))
-    s = outcome_samples(["clean", "sticky"], [clean, sticky], "physical")
-    p = best_outcome_probability(np.stack([s["clean"], s["sticky"]]), tie=1e-3)
-    assert p[0] > 0.6 > 0.4 > p[1] > 0.05  # better, not certain: the sticky arm's state may also help it
+              k_ref_n_per_m=1500.0)
+    lags = (0.0, 0.1e-3, 0.3e-3, 0.6e-3)
+    r = [physical_realization(**kw, trail_m=np.array([[lag, 0.0]])) for lag in lags]
+    assert np.all(np.diff([x.dx_m[0] for x in r]) > 0)
+    s = outcome_samples(["clean", "lagged"], [r[0], r[2]], "physical")
+    for d, x in zip(s.values(), (r[0], r[2])):
+        assert d.mean() == pytest.approx(x.sources["hold_force_n"][0], rel=0.05)
+    p = best_outcome_probability(np.stack([s["clean"], s["lagged"]]), tie=1e-3)
+    assert p[0] > 0.6 > 0.4 > p[1] > 0.05  # better, not certain: the lag also moves some parts' errors back
 
 
 def test_stall_depths_solve_the_same_balance_as_stall_per_command():
@@ -464,32 +454,6 @@ def test_friction_terms_use_the_controllers_inertia_weighted_split():
             np.testing.assert_allclose(np.linalg.solve(Lam_inv[0], MinvJt[0].T @ tau), 0.0, atol=1e-9)
         F = friction_terms(J, f, u[:, None], M)
         assert F[0, 0] == pytest.approx(w_M[0, :3] @ u[0], rel=1e-9)
-
-
-def test_the_friction_band_across_the_axis_does_not_depend_on_which_axes_span_the_plane():
-    """The dead band across the fit's axis is the mean over every direction of the plane of what friction
-    resists there (its support function): the same for any orthonormal pair of axes, unlike the mean of two
-    axes' values, and equal to a dense average over directions."""
-    from agile_core.deviation import friction_terms, planar_friction_band
-
-    rng = np.random.default_rng(11)
-    for dof in (6, 7):
-        J = rng.normal(size=(1, 6, dof))
-        A = rng.normal(size=(dof, dof))
-        M = (A @ A.T + dof * np.eye(dof))[None]
-        f = rng.uniform(0.01, 0.2, dof)
-        two_axes_means, bands = [], []
-        for theta in np.linspace(0.0, np.pi / 2, 7):
-            a = np.array([np.cos(theta), np.sin(theta), 0.0])
-            b = np.array([-np.sin(theta), np.cos(theta), 0.0])
-            axes = np.stack([a, b])[None]  # (1, 2, 3)
-            bands.append(planar_friction_band(J, f, axes, M)[0])
-            two_axes_means.append(friction_terms(J, f, axes, M)[0].mean())
-        np.testing.assert_allclose(bands, bands[0], rtol=1e-12)
-        assert np.ptp(two_axes_means) > 1e-3 * np.mean(two_axes_means)  # the old summary turned with the arm
-        phi = np.linspace(0.0, 2 * np.pi, 20001)[:-1]
-        dirs = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)[None]  # (1, K, 3)
-        assert bands[0] == pytest.approx(friction_terms(J, f, dirs, M)[0].mean(), rel=1e-6)
 
 
 def test_a_panda_moved_round_the_part_keeps_its_score_on_the_straight_screw():
