@@ -263,6 +263,52 @@ def expected_interference_offset_m(offset_m, sigma_m, radial_clearance_m) -> np.
     return np.maximum(0.0, r - radial_clearance_m) @ w
 
 
+def tilted_fit_distance_m(tip_m: np.ndarray, mouth_offset_m: np.ndarray, radial_clearance_m: float) -> np.ndarray:
+    """How far (m) a tilted peg's tip at lateral offsets ``tip_m`` (..., 2) is from where the bore lets it be.
+
+    A peg whose section at the part's mouth sits ``s`` = ``mouth_offset_m`` (..., 2; broadcast against
+    ``tip_m``) off its tip (the tilt times the depth in) fits where both are within ``c_r`` of the bore's
+    axis: ``|x| ≤ c_r`` and ``|x + s| ≤ c_r``, the lens of two disks, and the wall holds the tip by its
+    distance to it (``s = 0``: ``max(0, |x| − c_r)``). At ``|s| ≥ 2 c_r`` the lens is a point: the peg is in
+    two-point contact, the bore turns it back to what it admits (the stall's couple, :func:`stall`) and holds
+    the tip at ``−c_r ŝ``.
+    """
+    x = np.asarray(tip_m, dtype=float)
+    s = np.broadcast_to(np.asarray(mouth_offset_m, dtype=float), np.broadcast_shapes(x.shape, np.shape(mouth_offset_m)))
+    x = np.broadcast_to(x, s.shape)
+    r = float(radial_clearance_m)
+    n = np.linalg.norm(s, axis=-1, keepdims=True)  # (..., 1)
+    s_hat = np.where(n > 0, s / np.where(n > 0, n, 1.0), np.array([1.0, 0.0]))
+    d1 = np.linalg.norm(x, axis=-1)
+    d2 = np.linalg.norm(x + s, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        # nearest points on each circle; valid where they lie in the other disk
+        on1 = x * (r / np.where(d1 > 0, d1, 1.0))[..., None]
+        on2 = -s + (x + s) * (r / np.where(d2 > 0, d2, 1.0))[..., None]
+        ok1 = (d1 > r) & (np.linalg.norm(on1 + s, axis=-1) <= r * (1 + 1e-12))
+        ok2 = (d2 > r) & (np.linalg.norm(on2, axis=-1) <= r * (1 + 1e-12))
+        half = np.sqrt(np.maximum(0.0, r * r - 0.25 * n * n))  # (..., 1) half the chord
+        perp = np.stack([-s_hat[..., 1], s_hat[..., 0]], axis=-1)
+        corners = [-0.5 * s + half * perp, -0.5 * s - half * perp]
+    cand = np.stack([np.where(ok1, d1 - r, np.inf), np.where(ok2, d2 - r, np.inf),
+                     np.linalg.norm(x - corners[0], axis=-1), np.linalg.norm(x - corners[1], axis=-1)])
+    lens = np.where((d1 <= r) & (d2 <= r), 0.0, cand.min(axis=0))
+    point = np.linalg.norm(x + r * s_hat, axis=-1)  # two-point contact: the tip at −c_r ŝ
+    return np.where(n[..., 0] >= 2.0 * r, point, lens)
+
+
+def expected_tilted_interference_m(offset_m: np.ndarray, sigma_m: float, mouth_offset_m: np.ndarray,
+                                   radial_clearance_m: float) -> np.ndarray:
+    """``E[d(μ + e)]`` (m), per point (n,): :func:`tilted_fit_distance_m` for ``e ~ N(0, σ² I₂)`` around the
+    offsets ``μ`` (n, 2) with the mouth offsets (n, 2), by the rule of :func:`_polar_normal_2d`. The distance
+    to a convex set is convex, so the mean is non-decreasing in σ."""
+    z, w = _polar_normal_2d()
+    mu = np.asarray(offset_m, dtype=float)[:, None, :]  # (n, 1, 2)
+    d = tilted_fit_distance_m(mu + float(sigma_m) * z[None], np.asarray(mouth_offset_m, dtype=float)[:, None, :],
+                              radial_clearance_m)  # (n, K)
+    return d @ w
+
+
 def expected_seat_force_n(k_n_per_m: float, sigma_m: float, gap_m, push_n=0.0) -> np.ndarray:
     """``E[max(a, k (z − m))]`` for ``z ~ N(0, σ²)``: the axial force on the seat, per point (n,).
 
@@ -611,6 +657,7 @@ def physical_realization(
     tilt_friction_nm: np.ndarray | None = None,
     tilt_rad: float = 0.0,
     moving_lag_m: np.ndarray | None = None,
+    mouth_offset_per_m: np.ndarray | None = None,
 ) -> Realization:
     """The ``physical`` model of one robot (module docstring) from its figures, per path point (n,).
 
@@ -619,7 +666,10 @@ def physical_realization(
     point is in the fit and nothing stalls (the bare lateral model); ``axial_friction_n`` (n,) the friction force
     along the fit's axis, ``tilt_friction_nm`` (n,) the friction moment that tilts the tool going in, ``tilt_rad`` the
     tilt the tool trails with as it goes in (at the assembled posture); ``moving_lag_m`` (n, 2) where the moving joints' friction
-    holds the tip across the fit's axis (the fit's lateral frame; read at the ``ledges``' points only).
+    holds the tip across the fit's axis (the fit's lateral frame; read at the ``ledges``' points only);
+    ``mouth_offset_per_m`` (n, 2): where the tool's trailing tilt puts its section a metre above the tip,
+    across the axis (the fit's lateral frame; m per m), so that at depth ℓ the section at the mouth sits
+    ℓ times that off the tip (:func:`tilted_fit_distance_m`; None: the tool held straight).
     """
     trail_xy = np.asarray(trail_m, dtype=float)
     if trail_xy.ndim == 1:  # lengths only (a round fit: the direction does not matter)
@@ -642,6 +692,12 @@ def physical_realization(
         # two-point contact from the depth where the bore no longer admits the trailing tilt
         onset = fit.diametral_clearance_m / tilt_rad if tilt_rad > 0 else np.inf
         depth, axial, free = stall(fit, k_n_per_m, F_a, tau, onset, k_rot)  # (n,) each
+        if mouth_offset_per_m is not None:
+            # A tilted tool meets the wall with its section at the mouth too: the tip's room is a lens.
+            tilt_xy = np.asarray(mouth_offset_per_m, dtype=float)  # (n, 2)
+            mouth = np.clip(depth, 0.0, None)[:, None] * tilt_xy  # (n, 2) m at the tip's depth
+            lateral = k_n_per_m * expected_tilted_interference_m(trail_xy, sigma, mouth, radial_clearance_m)
+            sources.update({"mouth_offset_per_m": tilt_xy, "lateral_force_n": lateral})
         lateral = np.where(np.asarray(fit.depth_m, dtype=float) > 0, lateral, 0.0)  # no contact above the mouth
         if fit.region is not None and fit.depth_m[-1] > 0:
             # At the hold, the measured free region at the height the part holds the tip (its error along
@@ -794,11 +850,13 @@ def realize_details(
                 lag_ss, turn = _tool_turn(rm, spec, path, f, k[i], M)  # (n, 3) m, (n, 3) rad
                 tilt = np.linalg.norm(turn - np.sum(turn * d, axis=1, keepdims=True) * d, axis=1)  # (n,)
                 tilt_nm = k[i] * ROT_LEVER_M**2 * tilt
-                # The lag across the axis, in the fit's lateral frame (part x, y).
-                if fit is not None and fit.lateral_axes_world is not None:
-                    trail = lag_ss @ np.asarray(fit.lateral_axes_world, dtype=float).T  # (n, 2)
-                else:
-                    trail = np.einsum("nj,nij->ni", lag_ss, lateral_basis(d))
+                # The lag across the axis, in the fit's lateral frame (part x, y); the tool's axis turned by
+                # ω puts the section h above the tip at −h (ω × d) from it.
+                lateral_axes = (np.asarray(fit.lateral_axes_world, dtype=float)[None]
+                                if fit is not None and fit.lateral_axes_world is not None else lateral_basis(d))
+                lateral_axes = np.broadcast_to(lateral_axes, (n, 2, 3))
+                trail = np.einsum("nj,nij->ni", lag_ss, lateral_axes)  # (n, 2)
+                mouth_per_m = -np.einsum("nj,nij->ni", np.cross(turn, d), lateral_axes)  # (n, 2)
                 lag = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
                     # the lag while the tip moves, at the ledges' points (each the end of the segment that
@@ -808,7 +866,8 @@ def realize_details(
                     lag[at] = trail[at]
                 r = physical_realization(k[i], x[i], localization_m, c_r, trail, k_ref,
                                          fit=fit, axial_friction_n=F_a, tilt_friction_nm=tilt_nm,
-                                         tilt_rad=float(tilt[-1]), moving_lag_m=lag)
+                                         tilt_rad=float(tilt[-1]), moving_lag_m=lag,
+                                         mouth_offset_per_m=mouth_per_m if fit is not None else None)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
@@ -896,7 +955,8 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     src = r.sources
     k = float(r.stiffness_n_per_m[-1])
     e = np.asarray(lateral_error_m, dtype=float)
-    lateral = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - src["radial_clearance_mm"] * 1e-3)  # a round fit
+    c_r = src["radial_clearance_mm"] * 1e-3
+    lateral = k * np.maximum(0.0, np.linalg.norm(e, axis=1) - c_r)  # a round fit
     fit = src.get("fit")
     if fit is None:
         return lateral
@@ -904,6 +964,8 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     # The command ends z deeper in the true part: the stall balance at that command (a jam on some parts only).
     depth, push = stall_depths(fit, k, float(src["axial_friction_n"][-1]), float(src["tilt_friction_nm"][-1]),
                                src["stall_onset_m"], k * ROT_LEVER_M**2, fit.engaged_m + z)
+    if "mouth_offset_per_m" in src:  # the tilted tool's lens at the depth the tip stops at
+        lateral = k * tilted_fit_distance_m(e, depth[:, None] * src["mouth_offset_per_m"][-1], c_r)
     if fit.region is not None:
         lateral = k * fit.region.interference_m(e, fit.engaged_m - depth)
     axial = np.where(push > 0, push, k * np.maximum(0.0, z - src["seat_gap_m"][-1]))  # stuck, or on the seat
