@@ -20,7 +20,10 @@ from every error source the physics has, force-normalized like the paper,
   (:mod:`agile_core.stick_slip`) -- at the hold too, where the path left the
   joints in their dead band;
 * ``F_lat = k · E[max(0, |e| − c_r)]`` inside the fit (``c_r`` half the task's
-  diametral clearance), zero above the part's mouth; at the hold (the path's
+  diametral clearance), zero above the part's mouth; for a tool that trails a
+  tilt (the stick-slip's turn) ``k · E[d(e)]`` with ``d`` the distance to the
+  lens where both the tip and the tool's section at the mouth are within
+  ``c_r`` of the bore's axis (:func:`tilted_fit_distance_m`); at the hold (the path's
   last point) of a fit that is not round, ``k · E[d(e, h)]``: the distance to
   the free region the task's geometry leaves at the height ``h`` the tip stops
   short of its seat (:class:`LateralRegion`, :mod:`agile_core.free_region`), the
@@ -946,10 +949,11 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     ``lateral_error_m`` (S, 2): the tip's error across the fit's axis (part error, repeatability offset and
     friction trail) in the fit's lateral frame (``Fit.lateral_axes_world``); ``axial_error_m`` (S,): how much
     closer than measured the part sits along the axis. Wall: ``k · d`` with ``d`` the distance to where the
-    part lets the object be at the height the tip stops at (``Fit.region``; a round fit: ``max(0, |e| − c_r)``);
+    part lets the object be at the height the tip stops at (``Fit.region``; a round fit: ``max(0, |e| − c_r)``,
+    or the tilted tool's lens at that depth, :func:`tilted_fit_distance_m`);
     seat: the stall's push or the spring's push on a part met early, the larger (:func:`expected_seat_force_n`
     is its mean); perpendicular, so in quadrature. ``inf``: a predicted jam, or with ``approach_error_m``
-    (S, 2) -- the part's and the robot's lateral error without the hold's friction state -- an object that
+    (S, 2) -- the part's and the robot's lateral error without the friction's lag -- an object that
     catches on a ledge of the fit on its way in (``Fit.ledges``, the lag of the moving joints added).
     """
     src = r.sources

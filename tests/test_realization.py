@@ -327,7 +327,7 @@ def test_interference_with_a_trail_matches_a_monte_carlo_rice():
         _rayleigh_interference(0.3e-3, 0.1e-3), rel=2e-3)
 
 
-# -- the seat (a part localized too close along the axis) and the friction state at the hold ----------------
+# -- the seat (a part localized too close along the axis) and the friction's lag at the hold -----------------
 def test_expected_seat_force_matches_a_monte_carlo_of_the_normal():
     """E[max(a, k (z - m))], z ~ N(0, σ²), against scipy's normal sampled directly (not the closed form)."""
     from scipy.stats import norm

@@ -187,8 +187,8 @@ def test_reference_robot_under_each_deviation_model():
 def test_default_threshold_under_the_physical_model_rejects_only_robots_worse_than_the_reference(task):
     """With the default model the reference robot carries the cell's localization error too, so the paper's
     robots are not all rejected (they all insert in the physics); the ones rejected are somewhere worse in Δx
-    than the reference (iiwa everywhere: the stiffest; Panda on the connector: its friction trail into the latch
-    and its friction state, which the frictionless reference does not have), and the ones kept nowhere are."""
+    than the reference (iiwa everywhere: the stiffest; Panda on the peg and the connector: its stall and tilted
+    tool, its friction lag, which the frictionless reference does not have), and the ones kept nowhere are."""
     from agile_core.cell import Cell
 
     run = Cell().run(task, evaluator="threshold")
