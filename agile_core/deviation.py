@@ -277,27 +277,28 @@ def tilted_fit_distance_m(tip_m: np.ndarray, mouth_offset_m: np.ndarray, radial_
     the tip at ``−c_r ŝ``.
     """
     x = np.asarray(tip_m, dtype=float)
-    s = np.broadcast_to(np.asarray(mouth_offset_m, dtype=float), np.broadcast_shapes(x.shape, np.shape(mouth_offset_m)))
-    x = np.broadcast_to(x, s.shape)
+    s = np.asarray(mouth_offset_m, dtype=float)
+    x0, x1, s0, s1 = x[..., 0], x[..., 1], s[..., 0], s[..., 1]  # components: hypot beats norm on (..., 2)
     r = float(radial_clearance_m)
-    n = np.linalg.norm(s, axis=-1, keepdims=True)  # (..., 1)
-    s_hat = np.where(n > 0, s / np.where(n > 0, n, 1.0), np.array([1.0, 0.0]))
-    d1 = np.linalg.norm(x, axis=-1)
-    d2 = np.linalg.norm(x + s, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        # nearest points on each circle; valid where they lie in the other disk
-        on1 = x * (r / np.where(d1 > 0, d1, 1.0))[..., None]
-        on2 = -s + (x + s) * (r / np.where(d2 > 0, d2, 1.0))[..., None]
-        ok1 = (d1 > r) & (np.linalg.norm(on1 + s, axis=-1) <= r * (1 + 1e-12))
-        ok2 = (d2 > r) & (np.linalg.norm(on2, axis=-1) <= r * (1 + 1e-12))
-        half = np.sqrt(np.maximum(0.0, r * r - 0.25 * n * n))  # (..., 1) half the chord
-        perp = np.stack([-s_hat[..., 1], s_hat[..., 0]], axis=-1)
-        corners = [-0.5 * s + half * perp, -0.5 * s - half * perp]
-    cand = np.stack([np.where(ok1, d1 - r, np.inf), np.where(ok2, d2 - r, np.inf),
-                     np.linalg.norm(x - corners[0], axis=-1), np.linalg.norm(x - corners[1], axis=-1)])
-    lens = np.where((d1 <= r) & (d2 <= r), 0.0, cand.min(axis=0))
-    point = np.linalg.norm(x + r * s_hat, axis=-1)  # two-point contact: the tip at −c_r ŝ
-    return np.where(n[..., 0] >= 2.0 * r, point, lens)
+    n = np.hypot(s0, s1)
+    tilted = n > 0
+    safe = np.where(tilted, n, 1.0)
+    u0, u1 = np.where(tilted, s0 / safe, 1.0), np.where(tilted, s1 / safe, 0.0)  # ŝ
+    d1 = np.hypot(x0, x1)
+    d2 = np.hypot(x0 + s0, x1 + s1)
+    tol = r * (1.0 + 1e-12)
+    # the nearest point of each circle, where it lies in the other disk
+    k1 = r / np.where(d1 > 0, d1, 1.0)
+    ok1 = (d1 > r) & (np.hypot(k1 * x0 + s0, k1 * x1 + s1) <= tol)
+    k2 = r / np.where(d2 > 0, d2, 1.0)
+    ok2 = (d2 > r) & (np.hypot(k2 * (x0 + s0) - s0, k2 * (x1 + s1) - s1) <= tol)
+    half = np.sqrt(np.maximum(0.0, r * r - 0.25 * n * n))  # half the chord; the corners at −s/2 ± half ŝ⊥
+    m0, m1 = x0 + 0.5 * s0, x1 + 0.5 * s1
+    corner = np.minimum(np.hypot(m0 + half * u1, m1 - half * u0), np.hypot(m0 - half * u1, m1 + half * u0))
+    lens = np.minimum(corner, np.minimum(np.where(ok1, d1 - r, np.inf), np.where(ok2, d2 - r, np.inf)))
+    lens = np.where((d1 <= r) & (d2 <= r), 0.0, lens)
+    point = np.hypot(x0 + r * u0, x1 + r * u1)  # two-point contact: the tip at −c_r ŝ
+    return np.where(n >= 2.0 * r, point, lens)
 
 
 def expected_tilted_interference_m(offset_m: np.ndarray, sigma_m: float, mouth_offset_m: np.ndarray,
@@ -306,10 +307,15 @@ def expected_tilted_interference_m(offset_m: np.ndarray, sigma_m: float, mouth_o
     offsets ``μ`` (n, 2) with the mouth offsets (n, 2), by the rule of :func:`_polar_normal_2d`. The distance
     to a convex set is convex, so the mean is non-decreasing in σ."""
     z, w = _polar_normal_2d()
-    mu = np.asarray(offset_m, dtype=float)[:, None, :]  # (n, 1, 2)
-    d = tilted_fit_distance_m(mu + float(sigma_m) * z[None], np.asarray(mouth_offset_m, dtype=float)[:, None, :],
-                              radial_clearance_m)  # (n, K)
-    return d @ w
+    mu = np.asarray(offset_m, dtype=float)
+    s = np.asarray(mouth_offset_m, dtype=float)
+    out = expected_interference_offset_m(np.hypot(mu[:, 0], mu[:, 1]), sigma_m, radial_clearance_m)  # straight
+    tilted = np.flatnonzero(np.hypot(s[:, 0], s[:, 1]) > 0)
+    if tilted.size:
+        d = tilted_fit_distance_m(mu[tilted, None, :] + float(sigma_m) * z[None], s[tilted, None, :],
+                                  radial_clearance_m)  # (m, K)
+        out[tilted] = d @ w
+    return out
 
 
 def expected_seat_force_n(k_n_per_m: float, sigma_m: float, gap_m, push_n=0.0) -> np.ndarray:
