@@ -159,14 +159,15 @@ def test_a_near_tie_is_reported_where_the_physics_cannot_separate_the_robots(cli
 
 
 @pytest.mark.parametrize("task, best", [("peg_in_hole", "ur5e"), ("screwing", "panda")])
-def test_the_physics_best_is_never_passed_over_by_a_confident_pick(cli, task, best):
+def test_the_physics_best_is_picked_where_the_physics_separates_the_robots(cli, task, best):
     """Over the physics' 40 independent runs (physics.md §6) UR5e is best on the peg (72 % of the runs; Panda
     20 %, the iiwa 8 %) and Panda on the screw (64 %; UR5e 35 %, the iiwa 1 %): the report picks the physics'
-    best or declares it a near-tie with its pick, and puts the iiwa far behind."""
+    best, not a near-tie, and puts the iiwa far behind. (Until the friction's lag at the hold the screw was a
+    near-tie UR5e ≈ Panda, 0.425 each.)"""
     report = json.loads(cli("allocate", task, "--json").stdout)
     p = {r["name"]: r["probability"] for r in report["robots"]}
-    assert report["chosen"] == best or best in report["near_tie"], p
-    assert "iiwa" not in report["near_tie"] and p["iiwa"] < 0.5 * p[best], p
+    assert report["chosen"] == best and report["near_tie"] == [], p
+    assert p["iiwa"] < 0.5 * p[best], p
 
 
 def test_success_first_arms_that_hang_on_the_lip_rank_behind_the_ones_that_never_do():
