@@ -974,10 +974,10 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     # The command ends z deeper in the true part: the stall balance at that command (a jam on some parts only).
     depth, push = stall_depths(fit, k, float(src["axial_friction_n"][-1]), float(src["tilt_friction_nm"][-1]),
                                src["stall_onset_m"], k * ROT_LEVER_M**2, fit.engaged_m + z)
-    if "mouth_offset_per_m" in src:  # the tilted tool's lens at the depth the tip stops at
-        lateral = k * tilted_fit_distance_m(e, depth[:, None] * src["mouth_offset_per_m"][-1], c_r)
     if fit.region is not None:
         lateral = k * fit.region.interference_m(e, fit.engaged_m - depth)
+    elif "mouth_offset_per_m" in src:  # the tilted tool's lens at the depth the tip stops at
+        lateral = k * tilted_fit_distance_m(e, depth[:, None] * src["mouth_offset_per_m"][-1], c_r)
     axial = np.where(push > 0, push, k * np.maximum(0.0, z - src["seat_gap_m"][-1]))  # stuck, or on the seat
     # A part it does not assemble is no outcome to win with (the physics: success first).
     ok = fit.engaged_m - depth <= fit.success_tolerance_m

@@ -3,7 +3,8 @@
 ``physics_validation.py`` compares medians; this compares runs. Every physics run records the part's
 localization error and the robot's offset it drew (common random numbers), so the ``physical`` model can be
 evaluated on exactly those errors (``agile_core.deviation.hold_force_n``): the error ``e`` across the fit's
-axis plus the robot's friction trail behind the path's last motion on the wall, ``k · max(0, |e| − c_r)``, and
+axis plus the friction's lag where the path left the joints (the stick-slip's) on the wall, ``k · max(0, |e| −
+c_r)`` or the distance to a tilted tool's lens, and
 in quadrature the seat's push ``max(F_ax, k (z − g))`` of a part that sits ``z`` closer along the axis than
 measured (``F_ax`` the model's stall force at that command, ``g`` the seat gap), a predicted jam or a catch on
 a ledge on the way in (for that run's lateral error) marked. Per robot it prints the measured and predicted
