@@ -98,3 +98,28 @@ def test_a_tilted_arm_holds_the_peg_as_the_physics_does_and_did_not_with_a_strai
         real.sources = kept
     ratio_lens, ratio_flat = np.mean(measured) / np.mean(lens), np.mean(measured) / np.mean(flat)
     assert 0.85 < ratio_lens < 1.15 < ratio_flat, (ratio_lens, ratio_flat)
+
+
+@pytest.mark.parametrize("tilt_mrad", [2.0, 6.0, 9.5])
+def test_a_tilted_tool_keeps_dx_strictly_increasing_in_every_source_from_0_01_to_5_mm(tilt_mrad):
+    """The issue's monotonicity claim with the lens in: at the last point of a 20 mm fit (no stall: no tilt
+    friction), Δx rises strictly with the localization error, the repeatability and the friction's lag; a 2×
+    shared error gives a larger force at any size, and more than 1.5× once it is not dwarfed by what the tilt
+    alone costs (a 9.5 mrad tool 20 mm deep leaves the tip a sliver of the 0.2 mm bore: a floor of its own)."""
+    from agile_core.deviation import Fit, physical_realization
+
+    fit = Fit(np.array([20e-3]), 20e-3, C_R, 2e-3, axis_world=np.array([0.0, 0.0, -1.0]),
+              seat_gap_m=np.inf)
+    base = dict(k_n_per_m=1500.0, repeatability_m=0.1e-3, localization_m=0.3e-3, radial_clearance_m=C_R,
+                trail_m=np.array([[0.1e-3, 0.05e-3]]), k_ref_n_per_m=2000.0, fit=fit,
+                mouth_offset_per_m=np.array([[tilt_mrad * 1e-3, 0.0]]))
+    sweep = np.geomspace(0.01e-3, 5e-3, 30)
+    for key in ("localization_m", "repeatability_m"):
+        dx = [physical_realization(**{**base, key: v}).dx_m[0] for v in sweep]
+        assert np.all(np.diff(dx) > 0), key
+    dx = [physical_realization(**{**base, "trail_m": np.array([[v, 0.5 * v]])}).dx_m[0] for v in sweep]
+    assert np.all(np.diff(dx) > 0)
+    for v in (0.01e-3, 0.1e-3, 1e-3, 2.5e-3):
+        a, b = (physical_realization(**{**base, "localization_m": x, "repeatability_m": 0.0,
+                                        "trail_m": np.zeros((1, 2))}).dx_m[0] for x in (v, 2 * v))
+        assert b > a and (v < 0.1e-3 or b > 1.5 * a), (v, a, b)
