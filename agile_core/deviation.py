@@ -606,6 +606,20 @@ def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
 
 _TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic, 0.5-0.9 ms per point
 _TURN_CACHE_SIZE = 512
+_INERTIA_CACHE: dict = {}  # (robot, path) -> (n, dof, dof) or None: a warm allocation re-reads the same postures
+
+
+def _path_inertia(robot_model, spec, path) -> np.ndarray | None:
+    """:func:`joint_inertia_kgm2` along ``path`` (cached per robot and solved path; read-only)."""
+    key = (spec.model_dump_json(), np.asarray(path.q, dtype=float).tobytes())
+    if key not in _INERTIA_CACHE:
+        M = joint_inertia_kgm2(robot_model, path.q)
+        if M is not None:
+            M.flags.writeable = False
+        if len(_INERTIA_CACHE) >= _TURN_CACHE_SIZE:
+            _INERTIA_CACHE.pop(next(iter(_INERTIA_CACHE)))
+        _INERTIA_CACHE[key] = M
+    return _INERTIA_CACHE[key]
 
 
 def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: float,
@@ -688,8 +702,10 @@ def physical_realization(
     s_rep = float(sigma_from_repeatability_m(repeatability_m))
     sigma = float(np.hypot(localization_m, s_rep))
     sigma_lat = np.full(n, sigma)  # (n,) m, per axis
-    interference = expected_interference_offset_m(trail, sigma_lat, radial_clearance_m)
-    lateral = k_n_per_m * interference
+    if fit is not None and mouth_offset_per_m is not None:
+        lateral = np.zeros(n)  # the tilted tool's lens below, at the depth the tip reaches
+    else:
+        lateral = k_n_per_m * expected_interference_offset_m(trail, sigma_lat, radial_clearance_m)
     sources = {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
                "trail_mm": trail * 1e3, "trail_xy_mm": trail_xy * 1e3, "lateral_sigma_mm": sigma_lat * 1e3,
                "radial_clearance_mm": radial_clearance_m * 1e3, "lateral_force_n": lateral}
@@ -847,7 +863,7 @@ def realize_details(
                 r.sources["note"] = NO_FRICTION_NOTE
             else:
                 J_tip = tip_jacobian(J, path.T_world_object[:, :3, 3] - path.T_world_flange[:, :3, 3])
-                M = joint_inertia_kgm2(rm, path.q)  # (n, dof, dof) or None
+                M = _path_inertia(rm, spec, path)  # (n, dof, dof) or None
                 # Along the fit's axis the friction's dead band is the stall's F_a.
                 F_a = friction_terms(J_tip, f, d[:, None, :], M)[:, 0]  # (n,) N
                 # Where the tip and tool trail each command: the controller's stick-slip along the solved path
