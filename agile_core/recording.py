@@ -66,8 +66,10 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True, assigned: di
 
     with atomic_output(Path(path)) as tmp:
         rec = rr.RecordingStream("agile", make_default=False, make_thread_default=False)
-        rec.save(tmp)
         try:
+            # rerun's writer opens tmp on a thread of its own: a Ctrl-C that lands just after save() must
+            # still stop it, or it creates the file again after the interrupted output removed it
+            rec.save(tmp)
             _record(rr, rec, runs, meshes, assigned)
             rec.flush()
         finally:

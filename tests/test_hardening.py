@@ -363,6 +363,36 @@ def _wait_for_temp(folder: Path, proc: subprocess.Popen, timeout: float = 240) -
     pytest.fail("no temporary output file appeared")
 
 
+def test_a_ctrl_c_just_after_rerun_opens_its_file_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):
+    """The race the interrupted-recording test below hit once in CI (a `.cell.rrd.*.tmp` left behind): the
+    interrupt arrives as rerun's save() returns, before the recording's try block; its writer thread must be
+    disconnected on that path too, before the temporary is removed."""
+    import rerun as rr
+
+    from agile_core.cell import Cell
+    from agile_core.recording import record_runs
+
+    calls = []
+    save, disconnect = rr.RecordingStream.save, rr.RecordingStream.disconnect
+
+    def save_then_interrupt(self, path, *args, **kwargs):
+        save(self, path, *args, **kwargs)
+        raise KeyboardInterrupt
+
+    def spy_disconnect(self):
+        calls.append("disconnect")
+        disconnect(self)
+
+    monkeypatch.setattr(rr.RecordingStream, "save", save_then_interrupt)
+    monkeypatch.setattr(rr.RecordingStream, "disconnect", spy_disconnect)
+    run = Cell().run("peg_in_hole")
+    with pytest.raises(KeyboardInterrupt):
+        record_runs([run], tmp_path / "cell.rrd", meshes=False)
+    assert calls == ["disconnect"]
+    time.sleep(0.2)  # a writer left running would create its file by now
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_interrupted_record_leaves_no_file_and_no_temporary(tmp_path, sig):
