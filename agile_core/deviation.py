@@ -309,9 +309,11 @@ def expected_tilted_interference_m(offset_m: np.ndarray, sigma_m: float, mouth_o
     z, w = _polar_normal_2d()
     mu = np.asarray(offset_m, dtype=float)
     s = np.asarray(mouth_offset_m, dtype=float)
-    out = expected_interference_offset_m(np.hypot(mu[:, 0], mu[:, 1]), sigma_m, radial_clearance_m)  # straight
-    tilted = np.flatnonzero(np.hypot(s[:, 0], s[:, 1]) > 0)
-    if tilted.size:
+    tilted = np.hypot(s[:, 0], s[:, 1]) > 0  # (n,)
+    out = np.empty(len(mu))
+    out[~tilted] = expected_interference_offset_m(np.hypot(mu[~tilted, 0], mu[~tilted, 1]), sigma_m,
+                                                  radial_clearance_m)  # a straight tool: the Rice mean
+    if tilted.any():
         d = tilted_fit_distance_m(mu[tilted, None, :] + float(sigma_m) * z[None], s[tilted, None, :],
                                   radial_clearance_m)  # (m, K)
         out[tilted] = d @ w
@@ -605,43 +607,49 @@ def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
 
 
 _TURN_CACHE: dict = {}  # (robot, path, friction) -> (n, 3): the stick-slip is deterministic, 0.5-0.9 ms per point
-_TURN_CACHE_SIZE = 512
 _INERTIA_CACHE: dict = {}  # (robot, path) -> (n, dof, dof) or None: a warm allocation re-reads the same postures
+_CACHE_SIZE = 512  # entries per cache, the oldest dropped first
+
+
+def _memo(cache: dict, key, make):
+    """``cache[key]``, made by ``make()`` the first time (at most :data:`_CACHE_SIZE` entries, oldest out)."""
+    if key not in cache:
+        value = make()
+        if len(cache) >= _CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+        cache[key] = value
+    return cache[key]
 
 
 def _path_inertia(robot_model, spec, path) -> np.ndarray | None:
     """:func:`joint_inertia_kgm2` along ``path`` (cached per robot and solved path; read-only)."""
-    key = (spec.model_dump_json(), np.asarray(path.q, dtype=float).tobytes())
-    if key not in _INERTIA_CACHE:
+    def make():
         M = joint_inertia_kgm2(robot_model, path.q)
         if M is not None:
             M.flags.writeable = False
-        if len(_INERTIA_CACHE) >= _TURN_CACHE_SIZE:
-            _INERTIA_CACHE.pop(next(iter(_INERTIA_CACHE)))
-        _INERTIA_CACHE[key] = M
-    return _INERTIA_CACHE[key]
+        return M
+
+    return _memo(_INERTIA_CACHE, (spec.model_dump_json(), np.asarray(path.q, dtype=float).tobytes()), make)
 
 
 def _tool_turn(robot_model, spec, path, frictionloss_nm: np.ndarray, k_n_per_m: float,
-               M: np.ndarray | None) -> np.ndarray:
+               M: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """((n, 3) m, (n, 3) rad): how far the tip lags each command of ``path`` and how the tool turns away from it
     (:func:`stick_slip.quasi_static_path`)."""
+    def inertia_at(q: np.ndarray) -> np.ndarray:
+        M_q = joint_inertia_kgm2(robot_model, np.asarray(q)[None])
+        assert M_q is not None  # the model has joint_inertia_kgm2(): M is not None
+        return M_q[0]
+
+    def make():
+        T_flange_tip = np.linalg.inv(path.T_world_flange[0]) @ path.T_world_object[0]
+        return stick_slip.quasi_static_path(path.q, robot_model.fk, robot_model.jacobian_world,
+                                            None if M is None else inertia_at, T_flange_tip, k_n_per_m,
+                                            ROT_LEVER_M, frictionloss_nm)
+
     key = (spec.model_dump_json(), float(k_n_per_m), np.asarray(path.q, dtype=float).tobytes(),
            np.asarray(frictionloss_nm, dtype=float).tobytes(), M is None)
-    if key not in _TURN_CACHE:
-        T_flange_tip = np.linalg.inv(path.T_world_flange[0]) @ path.T_world_object[0]
-        def inertia_at(q: np.ndarray) -> np.ndarray:
-            M_q = joint_inertia_kgm2(robot_model, np.asarray(q)[None])
-            assert M_q is not None  # the model has joint_inertia_kgm2(): M is not None
-            return M_q[0]
-
-        inertia = None if M is None else inertia_at
-        lag_m, turn = stick_slip.quasi_static_path(path.q, robot_model.fk, robot_model.jacobian_world, inertia,
-                                                   T_flange_tip, k_n_per_m, ROT_LEVER_M, frictionloss_nm)
-        if len(_TURN_CACHE) >= _TURN_CACHE_SIZE:
-            _TURN_CACHE.pop(next(iter(_TURN_CACHE)))
-        _TURN_CACHE[key] = (lag_m, turn)
-    return _TURN_CACHE[key]
+    return _memo(_TURN_CACHE, key, make)
 
 
 def joint_frictionloss_nm(spec, robot_model, required: bool = True) -> np.ndarray | None:
@@ -701,13 +709,12 @@ def physical_realization(
     n = len(trail)
     s_rep = float(sigma_from_repeatability_m(repeatability_m))
     sigma = float(np.hypot(localization_m, s_rep))
-    sigma_lat = np.full(n, sigma)  # (n,) m, per axis
     if fit is not None and mouth_offset_per_m is not None:
         lateral = np.zeros(n)  # the tilted tool's lens below, at the depth the tip reaches
     else:
-        lateral = k_n_per_m * expected_interference_offset_m(trail, sigma_lat, radial_clearance_m)
+        lateral = k_n_per_m * expected_interference_offset_m(trail, sigma, radial_clearance_m)
     sources = {"localization_sigma_mm": localization_m * 1e3, "repeatability_sigma_mm": s_rep * 1e3,
-               "trail_mm": trail * 1e3, "trail_xy_mm": trail_xy * 1e3, "lateral_sigma_mm": sigma_lat * 1e3,
+               "trail_mm": trail * 1e3, "trail_xy_mm": trail_xy * 1e3, "lateral_sigma_mm": np.full(n, sigma * 1e3),
                "radial_clearance_mm": radial_clearance_m * 1e3, "lateral_force_n": lateral}
     force = lateral
     if fit is not None:
@@ -731,7 +738,7 @@ def physical_realization(
             depth_z, _ = stall_depths(fit, k_n_per_m, float(F_a[-1]), float(tau[-1]), onset, k_rot,
                                       fit.engaged_m + sigma * zn)
             lateral = lateral.copy()
-            lateral[-1] = k_n_per_m * fit.region.mean_interference_m(trail_xy[-1], float(sigma_lat[-1]),
+            lateral[-1] = k_n_per_m * fit.region.mean_interference_m(trail_xy[-1], sigma,
                                                                      fit.engaged_m - depth_z, zw)
         # The part's error along the axis: a part that sits closer than measured meets the object early.
         gap = fit.engaged_m + fit.seat_gap_m - np.clip(np.asarray(fit.depth_m, dtype=float), 0.0, fit.engaged_m)
@@ -892,7 +899,7 @@ def realize_details(
                 r = physical_realization(k[i], x[i], localization_m, c_r, trail, k_ref,
                                          fit=fit, axial_friction_n=F_a, tilt_friction_nm=tilt_nm,
                                          tilt_rad=float(tilt[-1]), moving_lag_m=lag,
-                                         mouth_offset_per_m=mouth_per_m if fit is not None else None)
+                                         mouth_offset_per_m=mouth_per_m)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
