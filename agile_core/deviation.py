@@ -76,7 +76,7 @@ from typing import Sequence
 import numpy as np
 from scipy.special import ndtr
 
-from agile_core import stick_slip
+from agile_core import slide_off, stick_slip
 from agile_core.task_space import task_split, tip_jacobian
 
 MODELS = ("physical", "paper", "configuration")
@@ -424,21 +424,25 @@ class Ledges:
     support_m: np.ndarray  # (J,)
     depth_m: np.ndarray  # (J,) the tip's depth in the part there
 
-    def first_caught(self, lag_m: np.ndarray, offsets_m: np.ndarray) -> np.ndarray:
+    def first_caught(self, lag_m: np.ndarray, offsets_m: np.ndarray, slide_m: np.ndarray | None = None) -> np.ndarray:
         """(S,) the first path point at which each offset (S, 2) catches, the lag (n, 2) at each ledge's point
-        added; n (the path's length) where it never does."""
+        added; n (the path's length) where it never does. ``slide_m`` (n, 2): where the tip slides to on landing
+        at each ledge's point (:mod:`agile_core.slide_off`); an overlap it slides back over does not catch."""
         n = len(lag_m)
         if len(self.path_index) == 0:
             return np.full(len(offsets_m), n)
         reach = np.sum(np.asarray(lag_m, dtype=float)[self.path_index] * self.normals, axis=1) - self.support_m  # (J,)
+        if slide_m is not None:
+            reach = reach - np.maximum(0.0, -np.sum(np.asarray(slide_m, dtype=float)[self.path_index]
+                                                    * self.normals, axis=1))
         caught = np.asarray(offsets_m, dtype=float) @ self.normals.T + reach[None] > 0.0  # (S, J)
         return np.where(caught, self.path_index[None], n).min(axis=1)
 
-    def caught_share(self, lag_m: np.ndarray, sigma_m: float) -> np.ndarray:
+    def caught_share(self, lag_m: np.ndarray, sigma_m: float, slide_m: np.ndarray | None = None) -> np.ndarray:
         """(n,) the share of parts on which the object has caught by each path point: offsets ``N(0, σ² I₂)``
-        around the lag (:func:`_polar_normal_2d`)."""
+        around the lag (:func:`_polar_normal_2d`), the slide-off as in :meth:`first_caught`."""
         z, w = _polar_normal_2d()
-        first = self.first_caught(lag_m, float(sigma_m) * z)  # (K,)
+        first = self.first_caught(lag_m, float(sigma_m) * z, slide_m)  # (K,)
         return np.cumsum(np.bincount(np.minimum(first, len(lag_m)), weights=w, minlength=len(lag_m) + 1))[:-1]
 
 
@@ -458,6 +462,9 @@ class Fit:
     region: LateralRegion | None = None
     lateral_axes_world: np.ndarray | None = None
     ledges: Ledges | None = None  # where the object catches on its way in (None: not probed)
+    # (n,) the commanded speed along the axis arriving at each point (the cell's timing, agile_core.path_timing;
+    # None: not timed, no slide-off on the ledges)
+    speed_m_per_s: np.ndarray | None = None
 
     @property
     def diametral_clearance_m(self) -> float:
@@ -576,19 +583,43 @@ def catch_note(sources: dict, ledges: Ledges) -> str:
     share = sources["caught_share"]
     i = int(np.argmax(np.diff(share, prepend=0.0)))  # the path point where most parts catch
     lag = sources["moving_lag_xy_mm"][i] * 1e-3
+    slide = sources.get("slide_off_xy_mm", np.zeros_like(sources["moving_lag_xy_mm"]))[i] * 1e-3
     rows = np.flatnonzero(ledges.path_index == i)
-    j = rows[np.argmin(ledges.support_m[rows] - ledges.normals[rows] @ lag)]  # the nearest ledge there
+    back = np.maximum(0.0, -(ledges.normals[rows] @ slide))  # (r,) how far it slides back off each
+    j = rows[np.argmin(ledges.support_m[rows] + back - ledges.normals[rows] @ lag)]  # the nearest ledge there
     n = ledges.normals[j]
     sigma = float(np.hypot(sources["localization_sigma_mm"], sources["repeatability_sigma_mm"]))
+    slid = max(0.0, -float(n @ slide))
     return (f"predicted to catch on a ledge {ledges.depth_m[j] * 1e3:.3g} mm into the part on {share[-1]:.0%} of "
             f"parts: a face across its way in {ledges.support_m[j] * 1e3:.2f} mm off its path toward part "
             f"({n[0]:+.2f}, {n[1]:+.2f}); its joints' friction drags the tip {float(n @ lag) * 1e3:+.2f} mm toward it "
-            f"while it moves, the part's error and its repeatability (σ {sigma:.2f} mm) the rest; less joint "
+            f"while it moves{f' and landing throws it {slid * 1e3:.2f} mm back off' if slid > 0 else ''}, "
+            f"the part's error and its repeatability (σ {sigma:.2f} mm) the rest; less joint "
             f"friction, a stiffer setting, another posture or a better part localization catches less")
 
 
 NO_INERTIA_NOTE = ("no joint_inertia_kgm2(q) in the robot model: the friction of this redundant arm is split "
                    "between tip and null space by the minimum-norm inverse, not its controller's inertia-weighted one")
+
+
+NO_SLIDE_NOTE = ("no joint_inertia_kgm2(q) in the robot model: a tip landing on a ledge is taken to stay where it "
+                 "lands (no slide-off), so its caught share is the quasi-static probe's")
+
+
+def _slide_off(fit: Fit, J_tip: np.ndarray, M: np.ndarray | None, k_n_per_m: float, at: np.ndarray,
+               lateral_axes: np.ndarray) -> np.ndarray | None:
+    """(n, 2) where the tip slides to after landing on a ledge at path points ``at`` (nan elsewhere; the fit's
+    lateral frame), from its mobility ``J M⁻¹ Jᵀ`` there (:mod:`agile_core.slide_off`); None without ``M`` or
+    without the path's timing."""
+    if M is None or fit.speed_m_per_s is None or fit.axis_world is None:
+        return None
+    out = np.full((len(J_tip), 2), np.nan)
+    axis = np.asarray(fit.axis_world, dtype=float)
+    for i in at:
+        Jp = J_tip[i, :3]  # (3, dof) the tip's translation
+        W = Jp @ np.linalg.solve(M[i], Jp.T)  # (3, 3) 1/kg
+        out[i] = slide_off.slide_off_m(W, axis, lateral_axes, float(fit.speed_m_per_s[i]), fit.friction, k_n_per_m)
+    return out
 
 
 def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:
@@ -689,6 +720,7 @@ def physical_realization(
     tilt_rad: float = 0.0,
     moving_lag_m: np.ndarray | None = None,
     mouth_offset_per_m: np.ndarray | None = None,
+    slide_off_m: np.ndarray | None = None,
 ) -> Realization:
     """The ``physical`` model of one robot (module docstring) from its figures, per path point (n,).
 
@@ -700,7 +732,9 @@ def physical_realization(
     holds the tip across the fit's axis (the fit's lateral frame; read at the ``ledges``' points only);
     ``mouth_offset_per_m`` (n, 2): where the tool's trailing tilt puts its section a metre above the tip,
     across the axis (the fit's lateral frame; m per m), so that at depth ℓ the section at the mouth sits
-    ℓ times that off the tip (:func:`tilted_fit_distance_m`; None: the tool held straight).
+    ℓ times that off the tip (:func:`tilted_fit_distance_m`; None: the tool held straight); ``slide_off_m``
+    (n, 2): where the tip slides to on landing on a ledge (read at the ledges' points; :mod:`agile_core.slide_off`;
+    None: it stays where it lands).
     """
     trail_xy = np.asarray(trail_m, dtype=float)
     if trail_xy.ndim == 1:  # lengths only (a round fit: the direction does not matter)
@@ -753,9 +787,11 @@ def physical_realization(
             # state); the part's error and the repeatability spread the offset. A caught object is no assembly (a lateral error,
             # independent of the axial one that decides the stall).
             lag = np.asarray(moving_lag_m, dtype=float)
-            caught = fit.ledges.caught_share(lag, sigma)
+            caught = fit.ledges.caught_share(lag, sigma, slide_off_m)
             success *= 1.0 - float(caught[-1])
             sources.update({"moving_lag_xy_mm": lag * 1e3, "caught_share": caught})
+            if slide_off_m is not None:
+                sources["slide_off_xy_mm"] = np.asarray(slide_off_m, dtype=float) * 1e3
         # Stopped off its path by each point: caught on the way in, and by the end also jammed short of the seat.
         fail = np.zeros(n) if caught is None else caught.copy()
         fail[-1] = 1.0 - success
@@ -889,17 +925,18 @@ def realize_details(
                 lateral_axes = np.broadcast_to(lateral_axes, (n, 2, 3))
                 trail = np.einsum("nj,nij->ni", lag_ss, lateral_axes)  # (n, 2)
                 mouth_per_m = -np.einsum("nj,nij->ni", np.cross(turn, d), lateral_axes)  # (n, 2)
-                lag = None
+                lag = slide = None
                 if fit is not None and fit.ledges is not None and len(fit.ledges.path_index):
                     # the lag while the tip moves, at the ledges' points (each the end of the segment that
-                    # reaches its ledge; nan elsewhere)
+                    # reaches its ledge; nan elsewhere), and how far the tip slides off a ledge it lands on
                     at = np.unique(fit.ledges.path_index)
                     lag = np.full((n, 2), np.nan)
                     lag[at] = trail[at]
+                    slide = _slide_off(fit, J_tip, M, k[i], at, lateral_axes[0])
                 r = physical_realization(k[i], x[i], localization_m, c_r, trail, k_ref,
                                          fit=fit, axial_friction_n=F_a, tilt_friction_nm=tilt_nm,
                                          tilt_rad=float(tilt[-1]), moving_lag_m=lag,
-                                         mouth_offset_per_m=mouth_per_m)
+                                         mouth_offset_per_m=mouth_per_m, slide_off_m=slide)
                 if "stall_lag_m" in r.sources:  # a jammed tip stays back, out of the part, while the path goes on
                     r.offset_m = -r.sources["stall_lag_m"][:, None] * d
                     if r.sources["stall_success"] <= 1.0 - JAM_NOTE_SHARE:
@@ -910,6 +947,8 @@ def realize_details(
                         r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), note) if x)
                 if M is None and J.shape[2] > 6:
                     r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), NO_INERTIA_NOTE) if x)
+                elif M is None and lag is not None:
+                    r.sources["note"] = "; ".join(x for x in (r.sources.get("note"), NO_SLIDE_NOTE) if x)
             out.append(r)
             continue
         T_ref = rm.fk(rm.q_home)
@@ -1006,7 +1045,8 @@ def hold_force_n(r: Realization, lateral_error_m: np.ndarray, axial_error_m: np.
     ok = fit.engaged_m - depth <= fit.success_tolerance_m
     if approach_error_m is not None and "moving_lag_xy_mm" in src:
         lag = src["moving_lag_xy_mm"] * 1e-3
-        ok &= fit.ledges.first_caught(lag, approach_error_m) >= len(lag)
+        slide = src.get("slide_off_xy_mm")
+        ok &= fit.ledges.first_caught(lag, approach_error_m, None if slide is None else slide * 1e-3) >= len(lag)
     return np.where(ok, np.hypot(lateral, axial), np.inf)
 
 

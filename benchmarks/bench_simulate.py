@@ -47,7 +47,8 @@ from agile_physics.controller import ImpedanceGains, stiffness_matrix  # noqa: E
 from agile_physics.quiet import import_robosuite  # noqa: E402
 from agile_physics.run import DEFAULT_SETTLE_S, DEFAULT_HOLD_S, contact_force_on_object_world, execute  # noqa: E402
 from agile_physics.scene import PREFIX, build_scene  # noqa: E402
-from agile_physics.trajectory import DEFAULT_SPEED_LIMIT_M_PER_S, path_times_s, sample_path  # noqa: E402
+from agile_core.path_timing import DEFAULT_SPEED_LIMIT_M_PER_S, path_times_s  # noqa: E402
+from agile_physics.trajectory import sample_path  # noqa: E402
 
 
 def nominal_for(task) -> tuple[NominalPath, str]:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from agile_core.geometry import invert
+from agile_core.path_timing import path_times_s
 from agile_core.robots import load_robots
 from agile_physics.controller import ImpedanceGains, critical_damping, rotation_error_world, stiffness_matrix
 from agile_physics.joint_targets import solve_site_ik
@@ -14,7 +15,6 @@ from agile_physics.reference import peg_hole_geoms, straight_insertion
 from agile_physics.run import execute
 from agile_physics.scene import build_scene, robosuite_robot
 from agile_physics.stiffness import measure_stiffness_n_per_m
-from agile_physics.trajectory import path_times_s
 
 ROBOTS = ["panda", "ur5e", "iiwa"]
 PEG_LEN_M = 0.04

@@ -10,12 +10,12 @@ from agile_core import boundary
 from agile_core.errors import UsageError
 from agile_core.geometry import invert, quat_wxyz_from_matrix
 from agile_core.interfaces import NominalPath, RobotPath
+from agile_core.path_timing import DEFAULT_SPEED_LIMIT_M_PER_S, path_times_s
 from agile_core.robot_spec import RobotSpec
 from agile_physics.controller import DEFAULT_ROT_LEVER_M, ImpedanceGains, stiffness_matrix
 from agile_physics.noise import DEFAULT_LOCALIZATION_MM, run_seeds, sample_run_errors
 from agile_physics.run import RunResult, execute
 from agile_physics.scene import DEFAULT_FRICTION, Scene, build_scene
-from agile_physics.trajectory import DEFAULT_SPEED_LIMIT_M_PER_S, path_times_s
 
 DEFAULT_SUCCESS_TOL_MM = 1.0
 JOINT_FRICTION = ("robosuite", "none")

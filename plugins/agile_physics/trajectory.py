@@ -5,20 +5,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-DEFAULT_SPEED_LIMIT_M_PER_S = 0.01  # an insertion speed a cell would program; slower paths keep their own timing
-
-
-def path_times_s(T_path: np.ndarray, t_s: np.ndarray | None, speed_limit_m_per_s: float) -> np.ndarray:
-    """(n,) times for the (n, 4, 4) path: the given ``t_s`` stretched so no segment exceeds the speed limit."""
-    n = len(T_path)
-    seg_m = np.linalg.norm(np.diff(T_path[:, :3, 3], axis=0), axis=1)  # (n-1,)
-    if t_s is None or len(t_s) != n:
-        dt = np.maximum(seg_m / speed_limit_m_per_s, 1e-3)
-    else:
-        dt = np.maximum(np.diff(np.asarray(t_s, dtype=float)), 1e-6)
-        dt = np.maximum(dt, seg_m / speed_limit_m_per_s)
-    return np.concatenate([[0.0], np.cumsum(dt)])
-
 
 def sample_path(T_path: np.ndarray, times_s: np.ndarray, t_query_s: np.ndarray, clock_s: np.ndarray | None = None):
     """Poses and twists of the path at path times ``t_query_s`` (m,), clamped at both ends.
