@@ -171,6 +171,27 @@ def test_physics_ranking_is_success_first_then_hold_force_and_win_rate_counts_ru
     assert v.tv_distance == pytest.approx(0.0)
 
 
+def test_a_disagreement_says_whether_the_physics_runs_separate_the_two_robots():
+    """Chosen b, physics best a by median. Over 8 shared parts a does better on 4 and b on 4: the runs do not
+    tell them apart (sign test p 1), and the note says so. Over 12 where a does better on 11: they do."""
+    def pair(holds_a, holds_b):
+        return [RobotSimulation("t", n, 1500, 0.1, True, [], [_run(i, True, h) for i, h in enumerate(hs)])
+                for n, hs in (("a", holds_a), ("b", holds_b))]
+
+    scores = [Score(name="a", feasible=True, score=2.0, probability=0.4),
+              Score(name="b", feasible=True, score=1.0, probability=0.6)]
+    v = compare("t", "aif", scores, pair([0.1, 0.1, 0.1, 0.1, 0.6, 0.6, 0.6, 0.6], [0.5] * 8))
+    assert v.physics_best == "a" and v.verdict == "disagrees"
+    assert v.separation == {"robots": ["b", "a"], "wins": [4, 4], "p_value": pytest.approx(1.0)}
+    assert "does not separate a from b" in v.note and "a did better on 4 parts, b on 4" in v.note
+    v = compare("t", "aif", scores, pair([0.3] * 11 + [0.9], [0.5] * 12))
+    assert v.verdict == "disagrees" and v.separation["wins"] == [1, 11] and v.separation["p_value"] < 0.01
+    assert "separate" not in v.note
+    v = compare("t", "aif", [Score(name="a", feasible=True, score=1.0, probability=0.6),
+                             Score(name="b", feasible=True, score=2.0, probability=0.4)], pair([0.3] * 8, [0.5] * 8))
+    assert v.verdict == "agrees" and v.separation is None
+
+
 def test_win_rate_splits_ties_and_skips_runs_nobody_succeeded_in():
     sims = [RobotSimulation("t", "a", 1500, 0.1, True, [], [_run(0, True, 0.3), _run(1, False, 0.0)]),
             RobotSimulation("t", "b", 1500, 0.1, True, [], [_run(0, True, 0.3005), _run(1, False, 0.0)])]
@@ -237,10 +258,11 @@ def test_a_declared_near_tie_is_still_a_disagreement_but_says_so():
     assert v.chosen == "a" and v.near_tie == ["b"] and v.physics_best == "b"
     assert v.verdict == "disagrees" and not v.agrees and "near-tie" in v.note
     assert v.as_dict()["near_tie"] == ["b"]
-    # a confident wrong pick has no such note
+    # a confident wrong pick has no such note; its three runs (b better on all) cannot separate the two either
     scores[1] = Score(name="b", feasible=True, score=2.0, probability=0.1)
     v = compare("t", "aif", scores, sims)
-    assert v.verdict == "disagrees" and v.near_tie == [] and v.note == ""
+    assert v.verdict == "disagrees" and v.near_tie == [] and "near-tie" not in v.note
+    assert v.separation["wins"] == [0, 3] and "does not separate b from a" in v.note
 
 
 def _robot(name, holds, successes=None):

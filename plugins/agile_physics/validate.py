@@ -29,6 +29,13 @@ rates, medians and ranks recomputed, τ-b taken against the same scores (from 5 
 A wide interval says the runs, not the evaluator, limit what the comparison can show (docs/physics.md §6:
 over 30 robots the 8-run τ moved by up to 0.53 across seeds 0, 1 and 2).
 
+**Whether the physics separates the choice from its best** (``separation``): where the evaluator's choice is
+not the physics' best, the two are compared run by run on the same parts (common random numbers): in each run
+the better of the two is the one that succeeded, or, both having succeeded, the one with the lower hold force
+(within :data:`TIE_N`: neither). A two-sided sign test (``scipy.stats.binomtest``) over the runs one of them
+won says whether the physics' own runs tell them apart; where they do not (p > :data:`SEPARATION_P`) the
+verdict stays ``disagrees`` and its note says that the physics does not separate them at these runs.
+
 A validation in which no robot touched the part in any run, or in which the
 physics does not rank the robots apart (every robot tied), has nothing to
 predict: it is *inconclusive* and never counts as agreement. When several
@@ -42,7 +49,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.stats import kendalltau
+from scipy.stats import binomtest, kendalltau
 
 from agile_core.cell import near_ties
 from agile_physics.simulate import PhysicsOptions, RobotSimulation, simulate_robot
@@ -55,6 +62,7 @@ TAU_LEVEL = 0.95
 MIN_BOOTSTRAP_RUNS = 5  # fewer runs have too few distinct resamples (2 runs: 3) for an interval to mean anything
 BOOTSTRAP_SEED = 20261217
 ALSO_REPORTED = ("peak_contact_force_n", "mean_contact_force_n", "rms_deviation_mm", RANK_METRIC)
+SEPARATION_P = 0.05  # a sign test above this: the runs do not tell the two robots apart
 
 
 def _tau(x: list, y: list) -> float | None:
@@ -123,6 +131,23 @@ def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[f
     return [float(w / decided) if f else None for w, f in zip(wins, feasible)], decided
 
 
+def paired_record(a: RobotSimulation, b: RobotSimulation) -> tuple[int, int]:
+    """Runs in which ``a`` did better than ``b`` and runs in which ``b`` did better than ``a``, run i against run i
+    (the same part): success first, then the lower hold force (closer than :data:`TIE_N`: neither)."""
+    def outcome(r) -> float:
+        ok = r.status == "ok" and r.success and np.isfinite(r.hold_contact_force_n)
+        return float(r.hold_contact_force_n) if ok else np.inf
+
+    wins_a = wins_b = 0
+    for ra, rb in zip(a.runs, b.runs):
+        fa, fb = outcome(ra), outcome(rb)
+        if np.isinf(fa) and np.isinf(fb) or abs(fa - fb) <= TIE_N:
+            continue
+        wins_a += fa < fb
+        wins_b += fb < fa
+    return wins_a, wins_b
+
+
 def tau_interval(scores: list, sims: list[RobotSimulation], n_boot: int = TAU_BOOTSTRAP,
                  level: float = TAU_LEVEL, bootstrap_seed: int = BOOTSTRAP_SEED) -> list[float] | None:
     """Percentile bootstrap interval ``[lo, hi]`` of τ-b over the runs (module docstring); None without two
@@ -177,6 +202,8 @@ class Validation:
     physics_best: str | None = None
     physics_best_tied: list = field(default_factory=list)  # every robot tied with the best by RANKING
     near_tie: list = field(default_factory=list)  # robots the evaluator declared a near-tie with its choice
+    # where the choice is not the physics' best: {"robots": [chosen, best], "wins": [a, b], "p_value": p}
+    separation: dict | None = None
     kendall_tau: float | None = None
     kendall_tau_interval: list | None = None  # [lo, hi] 95 % bootstrap over the runs (tau_interval)
     kendall_tau_by: dict = field(default_factory=dict)
@@ -196,6 +223,7 @@ class Validation:
             "physics_best": self.physics_best,
             "physics_best_tied": self.physics_best_tied,
             "near_tie": self.near_tie,
+            "separation": self.separation,
             "kendall_tau": self.kendall_tau,
             "kendall_tau_interval": self.kendall_tau_interval,
             "kendall_tau_by": self.kendall_tau_by,
@@ -264,9 +292,19 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
             v.physics_best = v.chosen
         v.verdict = "agrees" if v.agrees else "disagrees"
         declared = [n for n in v.physics_best_tied if n in v.near_tie]
+        notes = []
         if not v.agrees and declared:
             # Still a disagreement, but not a confident wrong pick: the report told the user it could not choose.
-            v.note = f"the physics' best {', '.join(declared)} is a near-tie the evaluator declared with {v.chosen}"
+            notes.append(f"the physics' best {', '.join(declared)} is a near-tie the evaluator declared with {v.chosen}")
+        if not v.agrees and v.chosen is not None and v.physics_best is not None:
+            by_name = {s.robot: s for s in sims}
+            a, b = paired_record(by_name[v.chosen], by_name[v.physics_best])
+            p = float(binomtest(b, a + b, 0.5).pvalue) if a + b else 1.0
+            v.separation = {"robots": [v.chosen, v.physics_best], "wins": [a, b], "p_value": p}
+            if p > SEPARATION_P:
+                notes.append(f"the physics does not separate {v.physics_best} from {v.chosen} at these runs: "
+                             f"{v.physics_best} did better on {b} parts, {v.chosen} on {a} (sign test p {p:.2f})")
+        v.note = "; ".join(notes)
     return v
 
 
