@@ -141,7 +141,7 @@ def paired_record(a: RobotSimulation, b: RobotSimulation) -> tuple[int, int]:
     wins_a = wins_b = 0
     for ra, rb in zip(a.runs, b.runs):
         fa, fb = outcome(ra), outcome(rb)
-        if np.isinf(fa) and np.isinf(fb) or abs(fa - fb) <= TIE_N:
+        if (np.isinf(fa) and np.isinf(fb)) or abs(fa - fb) <= TIE_N:  # neither succeeded, or the same hold
             continue
         wins_a += fa < fb
         wins_b += fb < fa
