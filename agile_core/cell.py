@@ -95,14 +95,13 @@ def task_fit(task, nominal_part: NominalPath, clearance_m: float, T_world_part: 
         geoms = boundary.call_plugin(f"task '{task.name}' geoms()", task.geoms)
         region = fit_region(geoms, T_pa, clearance_m, tol)
         ledges_in = ledges(geoms, nominal_part.positions_m, nominal_part.quats_wxyz, clearance_m, CONTACT_FRICTION)
-    # The commanded speed into the part arriving at each point, on the clock the cell runs the path on.
+    # When the cell's clock reaches each point (the path's timing capped at the insertion speed; the physics
+    # runs it through the same smoothstep): the speed a ledge is met at.
     t = path_times_s(nominal_part.poses(), nominal_part.t_s, DEFAULT_SPEED_LIMIT_M_PER_S)  # (n,)
-    dz = -np.diff(nominal_part.positions_m[:, 2])
-    speed = np.concatenate([[0.0], dz / np.maximum(np.diff(t), 1e-12)])
     return Fit(depth_m=-nominal_part.positions_m[:, 2], engaged_m=float(-T_pa[2, 3]),
                radial_clearance_m=0.5 * clearance_m, success_tolerance_m=tol,
                axis_world=-R_world_part[:, 2], seat_gap_m=seat_gap_m(task),
-               region=region, lateral_axes_world=R_world_part[:, :2].T.copy(), ledges=ledges_in, speed_m_per_s=speed)
+               region=region, lateral_axes_world=R_world_part[:, :2].T.copy(), ledges=ledges_in, time_s=t)
 
 
 def fit_region(geoms: list[dict], T_part_assembled: np.ndarray, clearance_m: float, success_tolerance_m: float

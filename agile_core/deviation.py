@@ -77,6 +77,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from agile_core import slide_off, stick_slip
+from agile_core.path_timing import smoothstep_rate
 from agile_core.task_space import task_split, tip_jacobian
 
 MODELS = ("physical", "paper", "configuration")
@@ -462,9 +463,9 @@ class Fit:
     region: LateralRegion | None = None
     lateral_axes_world: np.ndarray | None = None
     ledges: Ledges | None = None  # where the object catches on its way in (None: not probed)
-    # (n,) the commanded speed along the axis arriving at each point (the cell's timing, agile_core.path_timing;
-    # None: not timed, no slide-off on the ledges)
-    speed_m_per_s: np.ndarray | None = None
+    # (n,) the path time of each point (agile_core.path_timing.path_times_s; the cell's clock runs it through
+    # its smoothstep); None: not timed, no slide-off on the ledges
+    time_s: np.ndarray | None = None
 
     @property
     def diametral_clearance_m(self) -> float:
@@ -611,15 +612,29 @@ def _slide_off(fit: Fit, J_tip: np.ndarray, M: np.ndarray | None, k_n_per_m: flo
     """(n, 2) where the tip slides to after landing on a ledge at path points ``at`` (nan elsewhere; the fit's
     lateral frame), from its mobility ``J M⁻¹ Jᵀ`` there (:mod:`agile_core.slide_off`); None without ``M`` or
     without the path's timing."""
-    if M is None or fit.speed_m_per_s is None or fit.axis_world is None:
+    if M is None or fit.time_s is None or fit.axis_world is None or fit.ledges is None:
         return None
     out = np.full((len(J_tip), 2), np.nan)
     axis = np.asarray(fit.axis_world, dtype=float)
     for i in at:
         Jp = J_tip[i, :3]  # (3, dof) the tip's translation
         W = Jp @ np.linalg.solve(M[i], Jp.T)  # (3, 3) 1/kg
-        out[i] = slide_off.slide_off_m(W, axis, lateral_axes, float(fit.speed_m_per_s[i]), fit.friction, k_n_per_m)
+        depth = float(np.mean(fit.ledges.depth_m[fit.ledges.path_index == i]))
+        out[i] = slide_off.slide_off_m(W, axis, lateral_axes, _speed_at_m_per_s(fit, int(i), depth), fit.friction,
+                                       k_n_per_m)
     return out
+
+
+def _speed_at_m_per_s(fit: Fit, i: int, depth_m: float) -> float:
+    """The commanded speed into the part where the segment arriving at point ``i`` reaches ``depth_m``, on the
+    cell's clock: the segment's speed in path time times the smoothstep's rate there (agile_core.path_timing)."""
+    t = np.asarray(fit.time_s, dtype=float)
+    dep = np.asarray(fit.depth_m, dtype=float)
+    span, dt = dep[i] - dep[i - 1], t[i] - t[i - 1]
+    if not (span > 0 and dt > 0):
+        return 0.0
+    tau = t[i - 1] + float(np.clip((depth_m - dep[i - 1]) / span, 0.0, 1.0)) * dt
+    return span / dt * float(smoothstep_rate(tau, t[-1]))
 
 
 def joint_inertia_kgm2(robot_model, q_path: np.ndarray) -> np.ndarray | None:

@@ -162,3 +162,19 @@ def test_a_robot_model_without_joint_inertia_keeps_the_quasi_static_catch_and_sa
     assert "slide_off_xy_mm" in full.sources and "slide_off_xy_mm" not in bare.sources
     assert NO_SLIDE_NOTE in bare.sources["note"] and NO_SLIDE_NOTE not in full.sources.get("note", "")
     assert bare.sources["caught_share"][-1] > 1.5 * full.sources["caught_share"][-1] > 0
+
+
+def test_the_cell_s_clock_is_a_smoothstep_whose_rate_is_its_derivative():
+    """agile_core.path_timing: the physics runs the path through the smoothstep; the model reads the speed a
+    ledge is met at from its rate (0 at both ends, 1.5 halfway), the numerical derivative of the same map."""
+    from agile_core.path_timing import smoothstep_rate, smoothstep_time_s
+
+    T = 5.0
+    clock = np.linspace(0.0, T, 200001)
+    tau = smoothstep_time_s(clock, T)
+    assert tau[0] == 0.0 and tau[-1] == pytest.approx(T) and np.all(np.diff(tau) >= 0)
+    numeric = np.gradient(tau, clock)
+    probe = np.linspace(0.2, 4.8, 9)
+    np.testing.assert_allclose(smoothstep_rate(probe, T), np.interp(probe, tau, numeric), rtol=1e-4)
+    assert smoothstep_rate(0.5 * T, T) == pytest.approx(1.5)
+    assert smoothstep_rate(0.0, T) == pytest.approx(0.0, abs=1e-12)

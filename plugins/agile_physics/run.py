@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
+from agile_core.path_timing import smoothstep_time_s
 from agile_physics.controller import ImpedanceGains, impedance_torque, rotation_error_world
 from agile_physics.scene import Scene
 from agile_physics.trajectory import sample_joint_path, sample_path
@@ -90,11 +91,10 @@ def execute(
     dt = m.opt.timestep
     n_steps = int(np.ceil((settle_s + times_s[-1] + hold_s) / dt))
     t_path = np.arange(n_steps) * dt - settle_s  # path clock: negative while settling
-    # A smoothstep time warp starts and ends the motion at zero speed, so the object does not
-    # arrive at the assembled pose (often the hole bottom) with an impact a real program would not have.
+    # The cell's clock (agile_core.path_timing, shared with the deviation model): a smoothstep starts and ends
+    # the motion at rest.
     T_end = times_s[-1]
-    u = np.clip(t_path / T_end, 0.0, 1.0) if T_end > 0 else np.ones_like(t_path)
-    t_warp = T_end * u * u * (3.0 - 2.0 * u)
+    t_warp = smoothstep_time_s(t_path, T_end)
     T_des, twist_des = sample_path(T_cmd, times_s, t_warp, clock_s=t_path)
     accel_des = np.zeros_like(twist_des)  # (n_steps, 6) feed-forward acceleration of the commanded motion
     accel_des[1:] = np.diff(twist_des, axis=0) / dt
