@@ -13,8 +13,9 @@ is the slide-off. An object that overlaps the ledge by less than that slides off
 (first touch, :func:`agile_core.free_region.probe_ledges`) counts it as caught.
 
 No constant is chosen: ``W`` from the robot model's Jacobian and joint inertia, ``v`` from the cell's timing of
-the path, ``μ`` the contact's, ``k`` the robot's. Checked against the physics' own catch threshold (docs/physics.md
-§3a): within 0.05 mm on 12 of 15 arms on the connector's lip, linear in the speed (5 / 10 / 20 mm/s).
+the path (:mod:`agile_core.path_timing`), ``μ`` the contact's, ``k`` the robot's. Checked against the physics' own
+catch threshold (docs/physics.md §3a): within 0.05 mm on 11 of 15 arms on the connector's lip, linear in the
+speed (5 / 10 / 20 mm/s).
 """
 
 from __future__ import annotations
