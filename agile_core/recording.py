@@ -66,14 +66,15 @@ def record_runs(runs: Sequence, path: Path, *, meshes: bool = True, assigned: di
 
     with atomic_output(Path(path)) as tmp:
         rec = rr.RecordingStream("agile", make_default=False, make_thread_default=False)
+        # Into memory, then written to tmp here: rerun's file sink (save()) writes on a thread of its own, which
+        # an interrupt can outlive, re-creating the temporary the interrupted output had removed (CI, twice).
+        stream = rr.binary_stream(recording=rec)
         try:
-            # rerun's writer opens tmp on a thread of its own: a Ctrl-C that lands just after save() must
-            # still stop it, or it creates the file again after the interrupted output removed it
-            rec.save(tmp)
             _record(rr, rec, runs, meshes, assigned)
-            rec.flush()
+            data = stream.read(flush=True) or b""
         finally:
-            rec.disconnect()  # stop rerun's writer before the file is renamed or removed
+            rec.disconnect()
+        Path(tmp).write_bytes(data)
 
 
 def _record(rr, rec, runs: Sequence, meshes: bool, assigned: dict | None) -> None:

@@ -363,34 +363,29 @@ def _wait_for_temp(folder: Path, proc: subprocess.Popen, timeout: float = 240) -
     pytest.fail("no temporary output file appeared")
 
 
-def test_a_ctrl_c_just_after_rerun_opens_its_file_stops_the_writer_and_leaves_nothing(tmp_path, monkeypatch):
-    """The race the interrupted-recording test below hit once in CI (a `.cell.rrd.*.tmp` left behind): the
-    interrupt arrives as rerun's save() returns, before the recording's try block; its writer thread must be
-    disconnected on that path too, before the temporary is removed."""
+def test_a_ctrl_c_in_the_middle_of_a_recording_leaves_nothing_and_no_writer_behind(tmp_path, monkeypatch):
+    """The race the interrupted-recording test below hit twice in CI (a `.cell.rrd.*.tmp` left behind): rerun's
+    file sink wrote on a thread of its own that an interrupt could outlive. The recording now goes to memory and
+    is written on this thread: no rerun file sink is ever opened, and an interrupt leaves nothing."""
     import rerun as rr
 
+    from agile_core import recording
     from agile_core.cell import Cell
-    from agile_core.recording import record_runs
 
-    calls = []
-    save, disconnect = rr.RecordingStream.save, rr.RecordingStream.disconnect
+    opened = []
+    monkeypatch.setattr(rr.RecordingStream, "save", lambda self, *a, **k: opened.append(a))
+    real = recording._record
 
-    def save_then_interrupt(self, path, *args, **kwargs):
-        save(self, path, *args, **kwargs)
+    def record_then_interrupt(rr_, rec, *args):
+        real(rr_, rec, *args)
         raise KeyboardInterrupt
 
-    def spy_disconnect(self):
-        calls.append("disconnect")
-        disconnect(self)
-
-    monkeypatch.setattr(rr.RecordingStream, "save", save_then_interrupt)
-    monkeypatch.setattr(rr.RecordingStream, "disconnect", spy_disconnect)
+    monkeypatch.setattr(recording, "_record", record_then_interrupt)
     run = Cell().run("peg_in_hole")
     with pytest.raises(KeyboardInterrupt):
-        record_runs([run], tmp_path / "cell.rrd", meshes=False)
-    assert calls == ["disconnect"]
+        recording.record_runs([run], tmp_path / "cell.rrd", meshes=False)
     time.sleep(0.2)  # a writer left running would create its file by now
-    assert list(tmp_path.iterdir()) == []
+    assert list(tmp_path.iterdir()) == [] and opened == []
 
 
 @pytest.mark.slow
