@@ -183,7 +183,7 @@ def test_a_disagreement_says_whether_the_physics_runs_separate_the_two_robots():
     v = compare("t", "aif", scores, pair([0.1, 0.1, 0.1, 0.1, 0.6, 0.6, 0.6, 0.6], [0.5] * 8))
     assert v.physics_best == "a" and v.verdict == "disagrees"
     assert v.separation == {"robots": ["b", "a"], "wins": [4, 4], "p_value": pytest.approx(1.0)}
-    assert "does not separate a from b" in v.note and "a did better on 4 parts, b on 4" in v.note
+    assert "does not separate a from b at these 8 runs" in v.note and "a did better on 4 parts, b on 4" in v.note
     v = compare("t", "aif", scores, pair([0.3] * 11 + [0.9], [0.5] * 12))
     assert v.verdict == "disagrees" and v.separation["wins"] == [1, 11] and v.separation["p_value"] < 0.01
     assert "separate" not in v.note

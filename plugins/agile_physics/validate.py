@@ -302,8 +302,10 @@ def compare(task: str, evaluator: str, scores, sims: list[RobotSimulation], opti
             p = float(binomtest(b, a + b, 0.5).pvalue) if a + b else 1.0
             v.separation = {"robots": [v.chosen, v.physics_best], "wins": [a, b], "p_value": p}
             if p > SEPARATION_P:
-                notes.append(f"the physics does not separate {v.physics_best} from {v.chosen} at these runs: "
-                             f"{v.physics_best} did better on {b} parts, {v.chosen} on {a} (sign test p {p:.2f})")
+                n_runs = min(len(by_name[v.chosen].runs), len(by_name[v.physics_best].runs))
+                notes.append(f"the physics does not separate {v.physics_best} from {v.chosen} at these {n_runs} runs: "
+                             f"{v.physics_best} did better on {b} parts, {v.chosen} on {a} (sign test p {p:.2f}); "
+                             f"more runs (--runs) can")
         v.note = "; ".join(notes)
     return v
 
