@@ -23,6 +23,12 @@ from __future__ import annotations
 import numpy as np
 
 
+def _in_axis_frame(W: np.ndarray, axis: np.ndarray, lateral_axes: np.ndarray) -> np.ndarray:
+    """(3, 3) the mobility ``W`` in the frame (l1, l2, a): the two lateral axes (2, 3), then the axis (3,)."""
+    B = np.vstack([np.asarray(lateral_axes, dtype=float), np.asarray(axis, dtype=float)])
+    return B @ np.asarray(W, dtype=float) @ B.T
+
+
 def impact_velocity_m_per_s(W: np.ndarray, axis: np.ndarray, lateral_axes: np.ndarray, speed_m_per_s: float,
                             friction: float) -> np.ndarray:
     """(2,) the tip's velocity across the axis (in ``lateral_axes`` (2, 3)) just after a ledge stops it.
@@ -30,8 +36,7 @@ def impact_velocity_m_per_s(W: np.ndarray, axis: np.ndarray, lateral_axes: np.nd
     ``W`` (3, 3) the tip's translational mobility (1/kg), ``axis`` (3,) the unit direction of motion into the part,
     ``speed_m_per_s`` the tip's speed along it, ``friction`` the contact's μ.
     """
-    B = np.vstack([np.asarray(lateral_axes, dtype=float), np.asarray(axis, dtype=float)])  # (3, 3) rows l1, l2, a
-    Wb = B @ np.asarray(W, dtype=float) @ B.T
+    Wb = _in_axis_frame(W, axis, lateral_axes)
     W_ll, W_la, W_aa = Wb[:2, :2], Wb[:2, 2], float(Wb[2, 2])
     v = float(speed_m_per_s)
     if not (v > 0 and W_aa > 0):
@@ -56,8 +61,7 @@ def excursion_m(velocity_m_per_s: np.ndarray, W: np.ndarray, axis: np.ndarray, l
     u = float(np.linalg.norm(u_vec))
     if not (u > 0 and k_n_per_m > 0):
         return np.zeros(2)
-    B = np.vstack([np.asarray(lateral_axes, dtype=float), np.asarray(axis, dtype=float)])
-    Wb = B @ np.asarray(W, dtype=float) @ B.T
+    Wb = _in_axis_frame(W, axis, lateral_axes)
     W_red = Wb[:2, :2] - np.outer(Wb[:2, 2], Wb[2, :2]) / Wb[2, 2]  # (2, 2) the mobility with the axis held
     d = u_vec / u
     mobility = float(d @ W_red @ d)  # 1/kg along u

@@ -109,6 +109,12 @@ def physics_ranks(rows: list[dict]) -> list[float | None]:
     return out
 
 
+def _run_outcome(r) -> float:
+    """A run's outcome to compare robots by (lower is better): its hold force if it succeeded, else inf."""
+    ok = r.status == "ok" and r.success and np.isfinite(r.hold_contact_force_n)
+    return float(r.hold_contact_force_n) if ok else np.inf
+
+
 def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[float | None], int]:
     """Share of runs in which each robot gave the best outcome (module docstring), and the number of decided runs."""
     n_runs = max((len(s.runs) for s, f in zip(sims, feasible) if f), default=0)
@@ -118,9 +124,7 @@ def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[f
         hold = np.full(len(sims), np.inf)
         for j, (s, f) in enumerate(zip(sims, feasible)):
             if f and i < len(s.runs):
-                r = s.runs[i]
-                if r.status == "ok" and r.success and np.isfinite(r.hold_contact_force_n):
-                    hold[j] = r.hold_contact_force_n
+                hold[j] = _run_outcome(s.runs[i])
         if not np.isfinite(hold).any():
             continue
         best = hold <= hold.min() + TIE_N
@@ -134,13 +138,9 @@ def win_rates(sims: list[RobotSimulation], feasible: list[bool]) -> tuple[list[f
 def paired_record(a: RobotSimulation, b: RobotSimulation) -> tuple[int, int]:
     """Runs in which ``a`` did better than ``b`` and runs in which ``b`` did better than ``a``, run i against run i
     (the same part): success first, then the lower hold force (closer than :data:`TIE_N`: neither)."""
-    def outcome(r) -> float:
-        ok = r.status == "ok" and r.success and np.isfinite(r.hold_contact_force_n)
-        return float(r.hold_contact_force_n) if ok else np.inf
-
     wins_a = wins_b = 0
     for ra, rb in zip(a.runs, b.runs):
-        fa, fb = outcome(ra), outcome(rb)
+        fa, fb = _run_outcome(ra), _run_outcome(rb)
         if (np.isinf(fa) and np.isinf(fb)) or abs(fa - fb) <= TIE_N:  # neither succeeded, or the same hold
             continue
         wins_a += fa < fb
